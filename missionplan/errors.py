@@ -1,0 +1,102 @@
+"""Typed errors of the library; the CLI turns them into one-line messages.
+
+Every error carries the exit status the command line uses for it:
+2 for bad input (the user's scene, mission file or output path), 1 for a
+valid input that cannot be planned or flown.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "MissionPlanError",
+    "SceneError",
+    "MissionFileError",
+    "ExportError",
+    "UnreachableError",
+    "SafetyError",
+    "LinkError",
+]
+
+
+class MissionPlanError(Exception):
+    """Base of every error missionplan raises on purpose."""
+
+    exit_code = 1
+
+
+class SceneError(MissionPlanError, ValueError):
+    """A scene breaks a rule of the scene format.
+
+    Parameters
+    ----------
+    field
+        Path of the offending field, e.g. ``obstacles[3].box.min`` or
+        ``obstacles[pylon-2].box``.
+    message
+        What is wrong, in a few words ("must be below max on every axis").
+    value
+        The value the user gave, quoted in the message when given.
+    """
+
+    exit_code = 2
+
+    def __init__(self, field: str, message: str, value: object = ...) -> None:
+        self.field = field
+        self.message = message
+        self.value = value
+        text = f"{field}: {message}"
+        if value is not ...:
+            text += f" (got {_short(value)})"
+        super().__init__(text)
+
+
+class MissionFileError(MissionPlanError, ValueError):
+    """A mission file (.plan, .waypoints) cannot be read or does not fit its scene."""
+
+    exit_code = 2
+
+
+class ExportError(MissionPlanError):
+    """A mission cannot be written in the asked format (no origin, bad path, ...)."""
+
+    exit_code = 2
+
+
+class UnreachableError(MissionPlanError):
+    """The roadmap leaves some inspection points (or ``start``) unconnected.
+
+    Parameters
+    ----------
+    points
+        Names of the unreachable points.
+    knob
+        The scene field whose increase would most likely help.
+    """
+
+    exit_code = 1
+
+    def __init__(self, points: list[str], knob: str, detail: str = "") -> None:
+        self.points = list(points)
+        self.knob = knob
+        shown = ", ".join(self.points[:8]) + (" ..." if len(self.points) > 8 else "")
+        text = f"unreachable: {shown}; raise {knob}"
+        if detail:
+            text += f" ({detail})"
+        super().__init__(text)
+
+
+class SafetyError(MissionPlanError):
+    """A flown or planned trajectory comes too near an obstacle."""
+
+    exit_code = 1
+
+
+class LinkError(MissionPlanError):
+    """A MAVLink peer does not answer, refuses, or alters a mission."""
+
+    exit_code = 1
+
+
+def _short(value: object, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -1,0 +1,99 @@
+"""The Mission: what the vehicle flies, in local ENU, before any file format.
+
+A :class:`Mission` is take-off at ``start`` (a vertical climb of
+``takeoff_height``), then its waypoints in order, then a vertical landing at
+``start``. The last waypoint is the point above ``start`` the landing
+descends from. Exporters (``missionplan.export``) and the simulator
+(``sitl``) consume this and nothing of the planner.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scene import Camera, Origin
+
+__all__ = ["Mission", "compass_heading"]
+
+
+@dataclass(frozen=True, eq=False)
+class Mission:
+    """Waypoints in local ENU metres.
+
+    Attributes
+    ----------
+    name : str
+    origin : Origin or None
+        Geodetic position of local (0, 0, 0); needed by geodetic exports.
+    start : (3,)
+        Take-off and landing position.
+    takeoff_height : float
+        Metres climbed vertically above ``start`` before the first waypoint.
+    speed : float
+        Cruise speed, m/s (the DO_CHANGE_SPEED after take-off).
+    positions : (n, 3)
+        Waypoints after take-off. The last one is ``start + [0, 0, takeoff_height]``.
+    yaw : (n,)
+        Compass degrees at each waypoint (0 north, 90 east), never NaN.
+    stop : (n,) bool
+        True at inspection points: the vehicle stops there (hold ``hold``).
+    hold : (n,)
+        Seconds hovering at each stop (0 for pass-through waypoints).
+    acceptance : (n,)
+        Acceptance radius, metres (``acceptance_radius`` at pass-through waypoints).
+    point : (n,) int
+        Index of the scene inspection point a waypoint is, -1 for transit.
+    point_names : tuple of str
+        Name of each waypoint's inspection point, "" for transit.
+    gimbal_pitch : (n,) or None
+        Degrees (0 level, -90 down) to set before each stop; NaN for transit.
+    camera : Camera or None
+        Camera actions (photo after each hold), when the scene asks for them.
+    """
+
+    name: str
+    origin: Origin | None
+    start: np.ndarray
+    takeoff_height: float
+    speed: float
+    positions: np.ndarray
+    yaw: np.ndarray
+    stop: np.ndarray
+    hold: np.ndarray
+    acceptance: np.ndarray
+    point: np.ndarray
+    point_names: tuple
+    gimbal_pitch: np.ndarray | None = None
+    camera: Camera | None = None
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+    @property
+    def takeoff_point(self) -> np.ndarray:
+        """Top of the take-off climb, (3,)."""
+        return self.start + np.array([0.0, 0.0, self.takeoff_height])
+
+    @property
+    def polyline(self) -> np.ndarray:
+        """Everything the vehicle flies: start, climb, waypoints, landing; (n + 3, 3)."""
+        return np.vstack([self.start, self.takeoff_point, self.positions, self.start])
+
+    @property
+    def length(self) -> float:
+        """Metres along :attr:`polyline`."""
+        return float(np.linalg.norm(np.diff(self.polyline, axis=0), axis=1).sum())
+
+
+def compass_heading(vectors) -> np.ndarray:
+    """Compass degrees [0, 360) of ENU direction vectors (0 north, 90 east).
+
+    Examples
+    --------
+    >>> compass_heading([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]).tolist()
+    [90.0, 180.0]
+    """
+    v = np.atleast_2d(np.asarray(vectors, float))
+    return np.mod(np.degrees(np.arctan2(v[:, 0], v[:, 1])), 360.0)
