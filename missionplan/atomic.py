@@ -1,0 +1,41 @@
+"""Atomic file output: a temporary file in the same folder, then a rename."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from .errors import ExportError
+
+__all__ = ["write_atomic"]
+
+
+def write_atomic(path, data: str | bytes) -> Path:
+    """Write ``data`` to ``path`` so that a failure never leaves a partial file.
+
+    Raises
+    ------
+    ExportError
+        The folder does not exist or cannot be written.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ExportError(f"output {str(path)!r}: folder {str(folder)!r} does not exist")
+    if path.is_dir():
+        raise ExportError(f"output {str(path)!r}: is a folder")
+    mode = "wb" if isinstance(data, bytes) else "w"
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise ExportError(f"output {str(path)!r}: cannot write ({exc.strerror})") from None
+    try:
+        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": ""})) as fh:
+            fh.write(data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise ExportError(f"output {str(path)!r}: cannot write ({exc.strerror})") from None
+    return path
