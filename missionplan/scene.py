@@ -11,10 +11,16 @@ degrees (0 north, 90 east).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+from scipy.spatial import QhullError
 
+from . import _scene_parse as P
+from . import polytope as poly
+from .errors import SceneError
 from .polytope import ObstacleSet, Polytope
 
 __all__ = [
@@ -191,10 +197,370 @@ def takeoff_height(start: np.ndarray, ground: float | None, clearance: float) ->
 
 
 def load_scene(path) -> Scene:
-    """Read and validate a scene YAML file; see :func:`parse_scene`."""
-    raise NotImplementedError
+    """Read and validate a scene YAML file; see :func:`parse_scene`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scene file. Its stem is the scene's name when the file gives none.
+
+    Raises
+    ------
+    SceneError
+        The file is missing, a folder, unreadable, not UTF-8, malformed YAML
+        (with line and column), has a duplicate key, or breaks a rule of the
+        format (the field path names the field, obstacle or point).
+    """
+    return parse_scene(P.read_yaml(path), source=str(path))
+
+
+_TOP_KEYS = (
+    "missionplan",
+    "name",
+    "origin",
+    "start",
+    "ground",
+    "vehicle",
+    "obstacles",
+    "inspection_points",
+    "planner",
+    "camera",
+    "geofence",
+)
 
 
 def parse_scene(mapping, *, source: str = "<mapping>") -> Scene:
-    """Validate a scene mapping against every rule of the format."""
-    raise NotImplementedError
+    """Validate a scene mapping against every rule of the format.
+
+    Parameters
+    ----------
+    mapping : dict
+        The scene as YAML reads it (see ``docs/scene-format.md``).
+    source : str
+        Where it came from, kept in :attr:`Scene.source`; a path's stem is the
+        default name (``"scene"`` otherwise).
+
+    Returns
+    -------
+    Scene
+        Frozen; its arrays are read-only.
+
+    Raises
+    ------
+    SceneError
+        The first rule broken, naming the field path and the value.
+
+    Examples
+    --------
+    >>> s = parse_scene({"missionplan": 1, "start": [0, 0, 0],
+    ...                  "obstacles": [{"box": {"min": [2, 2, 0], "max": [3, 3, 3]}}],
+    ...                  "inspection_points": [[1, 1, 1], {"position": [4, 4, 2], "yaw": -90}]})
+    >>> s.obstacles[0].name, s.point_names, s.yaw.tolist()
+    ('obstacle-0', ('p0', 'p1'), [nan, 270.0])
+    """
+    top = P.mapping(mapping, "scene")
+    P.check_keys(top, _TOP_KEYS, "")
+    version = P.require(top, "missionplan", "")
+    if isinstance(version, bool) or not isinstance(version, int) or version != 1:
+        raise SceneError("missionplan", "must be 1 (the only scene format version)", version)
+    # Sizes first: an absurd scene is refused before any work is done on it.
+    raw_obstacles = P.sized_list(top.get("obstacles") or [], "obstacles", limit=LIMITS["obstacles"])
+    raw_points = P.sized_list(
+        P.require(top, "inspection_points", ""), "inspection_points", limit=LIMITS["inspection_points"]
+    )
+    if not raw_points:
+        raise SceneError("inspection_points", "must list at least one point", raw_points)
+
+    if "name" in top:
+        name = P.string(top["name"], "name")
+    else:
+        name = Path(source).stem if source and not source.startswith("<") else "scene"
+    vehicle = _vehicle(top.get("vehicle"))
+    planner = _planner(top.get("planner"))
+    camera = _camera(top["camera"]) if top.get("camera") is not None else None
+    geofence = _geofence(top["geofence"]) if top.get("geofence") is not None else None
+    origin = _origin(top["origin"]) if top.get("origin") is not None else None
+    start = P.coordinate(P.require(top, "start", ""), "start")
+    ground = P.number(top["ground"], "ground") if top.get("ground") is not None else None
+    points, yaw, point_names = _points(raw_points)
+    obstacles = _obstacles(raw_obstacles)
+
+    obstacle_set = ObstacleSet.of([o.polytope for o in obstacles])
+    _check_ground(start, points, ground, vehicle.clearance)
+    _check_clearance(obstacles, obstacle_set, start, points, vehicle.clearance)
+    _check_takeoff(obstacles, obstacle_set, start, ground, vehicle.clearance)
+    if geofence is not None and geofence.max_altitude is not None:
+        _check_ceiling(start, points, ground, vehicle.clearance, geofence.max_altitude)
+
+    for array in (start, points, yaw):
+        array.flags.writeable = False
+    scene = Scene(
+        name=name,
+        origin=origin,
+        start=start,
+        ground=ground,
+        vehicle=vehicle,
+        planner=planner,
+        obstacles=tuple(obstacles),
+        points=points,
+        yaw=yaw,
+        point_names=tuple(point_names),
+        camera=camera,
+        geofence=geofence,
+        source=source,
+    )
+    scene._prepared["set"] = obstacle_set
+    return scene
+
+
+# ----------------------------------------------------------------------------
+# Sections
+# ----------------------------------------------------------------------------
+
+
+def _vehicle(raw) -> Vehicle:
+    v = P.mapping(raw, "vehicle", optional=True)
+    P.check_keys(v, ("max_speed", "clearance", "acceptance_radius", "hold_time", "max_flight_time", "max_items"), "vehicle")
+    kw: dict = {}
+    for key in ("max_speed", "clearance", "acceptance_radius"):
+        if key in v:
+            kw[key] = P.number(v[key], f"vehicle.{key}", positive=True)
+    if v.get("max_flight_time") is not None:  # null: unlimited, as when absent
+        kw["max_flight_time"] = P.number(v["max_flight_time"], "vehicle.max_flight_time", positive=True)
+    if "hold_time" in v:
+        kw["hold_time"] = P.number(v["hold_time"], "vehicle.hold_time", nonnegative=True)
+    if v.get("max_items") is not None:
+        kw["max_items"] = P.integer(v["max_items"], "vehicle.max_items", minimum=4)
+    return Vehicle(**kw)
+
+
+def _planner(raw) -> PlannerParams:
+    p = P.mapping(raw, "planner", optional=True)
+    P.check_keys(
+        p,
+        ("intermediate_points", "edge_radius", "global_intermediate_points", "global_edge_radius", "seed", "cost"),
+        "planner",
+    )
+    kw: dict = {}
+    for key in ("intermediate_points", "global_intermediate_points"):
+        if key in p:
+            kw[key] = P.integer(p[key], f"planner.{key}", minimum=1, maximum=LIMITS[key])
+    for key in ("edge_radius", "global_edge_radius"):
+        if key in p:
+            kw[key] = P.number(p[key], f"planner.{key}", positive=True)
+    if "seed" in p:
+        kw["seed"] = P.integer(p["seed"], "planner.seed", minimum=0, maximum=2**63 - 1)
+    if "cost" in p:
+        kw["cost"] = P.choice(p["cost"], "planner.cost", ("distance", "time", "simulated"))
+    return PlannerParams(**kw)
+
+
+def _camera(raw) -> Camera:
+    c = P.mapping(raw, "camera")
+    P.check_keys(c, ("trigger", "gimbal_pitch", "protocol"), "camera")
+    kw: dict = {}
+    if "trigger" in c:
+        kw["trigger"] = P.boolean(c["trigger"], "camera.trigger")
+    if "gimbal_pitch" in c and c["gimbal_pitch"] != "auto":
+        if isinstance(c["gimbal_pitch"], str):
+            raise SceneError("camera.gimbal_pitch", 'must be a number of degrees or "auto"', c["gimbal_pitch"])
+        kw["gimbal_pitch"] = P.number(c["gimbal_pitch"], "camera.gimbal_pitch", lo=-90.0, hi=30.0)
+    if "protocol" in c:
+        kw["protocol"] = P.choice(c["protocol"], "camera.protocol", ("gimbal_manager", "mount"))
+    return Camera(**kw)
+
+
+def _geofence(raw) -> Geofence:
+    g = P.mapping(raw, "geofence")
+    P.check_keys(g, ("margin", "max_altitude"), "geofence")
+    kw: dict = {}
+    if "margin" in g:
+        kw["margin"] = P.number(g["margin"], "geofence.margin", positive=True)
+    if g.get("max_altitude") is not None:
+        kw["max_altitude"] = P.number(g["max_altitude"], "geofence.max_altitude", positive=True)
+    return Geofence(**kw)
+
+
+def _origin(raw) -> Origin:
+    o = P.mapping(raw, "origin")
+    P.check_keys(o, ("lat", "lon", "alt"), "origin")
+    lat = P.number(P.require(o, "lat", "origin"), "origin.lat", lo=-90.0, hi=90.0)
+    lon = P.number(P.require(o, "lon", "origin"), "origin.lon", lo=-180.0, hi=180.0)
+    alt = P.number(P.require(o, "alt", "origin"), "origin.alt")
+    return Origin(lat=lat, lon=lon, alt=alt)
+
+
+def _points(raw_points: list) -> tuple[np.ndarray, np.ndarray, list]:
+    positions, yaws, names = [], [], []
+    seen: dict[str, int] = {}
+    for i, raw in enumerate(raw_points):
+        path = f"inspection_points[{i}]"
+        yaw = math.nan
+        name = f"p{i}"
+        if isinstance(raw, dict):
+            P.check_keys(raw, ("position", "yaw", "name"), path)
+            pos = P.coordinate(P.require(raw, "position", path), f"{path}.position")
+            if "yaw" in raw:
+                yaw = P.number(raw["yaw"], f"{path}.yaw") % 360.0
+                yaw = 0.0 if yaw >= 360.0 else yaw  # -1e-20 % 360 rounds to 360
+            if "name" in raw:
+                name = P.string(raw["name"], f"{path}.name")
+        elif isinstance(raw, (list, tuple)):
+            pos = P.coordinate(raw, path)
+        else:
+            raise SceneError(path, "must be [x, y, z] or a mapping {position, yaw, name}", raw)
+        if name in seen:
+            raise SceneError(
+                f"{path}.name" if isinstance(raw, dict) and "name" in raw else path,
+                f"duplicate point name {name!r}, also inspection_points[{seen[name]}] "
+                "(unnamed points are called p<index>)",
+            )
+        seen[name] = i
+        positions.append(pos)
+        yaws.append(yaw)
+        names.append(name)
+    return np.array(positions, float).reshape(-1, 3), np.array(yaws, float), names
+
+
+_FORMS = ("box", "vertices", "halfspaces")
+
+
+def _obstacles(raw_obstacles: list) -> list[Obstacle]:
+    out: list[Obstacle] = []
+    seen: dict[str, int] = {}
+    for i, raw in enumerate(raw_obstacles):
+        path = f"obstacles[{i}]"
+        o = P.mapping(raw, path)
+        if "name" in o:
+            name = P.string(o["name"], f"{path}.name")
+            if name in seen:
+                raise SceneError(
+                    f"{path}.name",
+                    f"duplicate obstacle name {name!r}, also obstacles[{seen[name]}] "
+                    "(unnamed obstacles are called obstacle-<index>)",
+                )
+            path = f"obstacles[{name}]"
+        else:
+            name = f"obstacle-{i}"
+            if name in seen:
+                raise SceneError(path, f"its default name {name!r} is taken by obstacles[{seen[name]}]")
+        seen[name] = i
+        P.check_keys(o, ("name", "zone") + _FORMS, path)
+        forms = [k for k in _FORMS if k in o]
+        if len(forms) != 1:
+            raise SceneError(path, "needs exactly one of box, vertices, halfspaces", forms)
+        form = forms[0]
+        zone = P.string(o["zone"], f"{path}.zone") if o.get("zone") is not None else None
+        polytope = _polytope(form, o[form], f"{path}.{form}")
+        out.append(Obstacle(name=name, polytope=polytope, zone=zone))
+    return out
+
+
+def _polytope(form: str, raw, path: str) -> Polytope:
+    if form == "box":
+        b = P.mapping(raw, path)
+        P.check_keys(b, ("min", "max"), path)
+        lo = P.coordinate(P.require(b, "min", path), f"{path}.min")
+        hi = P.coordinate(P.require(b, "max", path), f"{path}.max")
+        if not np.all(lo < hi):
+            raise SceneError(f"{path}.min", "must be below max on every axis", {"min": b["min"], "max": b["max"]})
+        return _wrap(path, poly.box, lo, hi)
+    if form == "vertices":
+        verts = P.coordinate_list(raw, path, limit=LIMITS["vertices"])
+        if len(verts) < 4:
+            raise SceneError(path, "needs at least 4 points spanning a volume", len(verts))
+        return _wrap(path, poly.from_vertices, verts)
+    h = P.mapping(raw, path)
+    P.check_keys(h, ("A", "b"), path)
+    rows = P.sized_list(P.require(h, "A", path), f"{path}.A", limit=LIMITS["halfspaces"])
+    A = np.array([P.coordinate(r, f"{path}.A[{j}]", what="[a_x, a_y, a_z]") for j, r in enumerate(rows)]).reshape(-1, 3)
+    b_raw = P.sized_list(P.require(h, "b", path), f"{path}.b", limit=LIMITS["halfspaces"])
+    b = np.array([P.number(v, f"{path}.b[{j}]") for j, v in enumerate(b_raw)])
+    if len(b) != len(A):
+        raise SceneError(f"{path}.b", f"must have one entry per row of A ({len(A)})", len(b))
+    if len(A) < 4:
+        raise SceneError(f"{path}.A", "needs at least 4 rows to bound a volume", len(A))
+    return _wrap(path, poly.from_halfspaces, A, b)
+
+
+def _wrap(path: str, build, *args) -> Polytope:
+    """Call a polytope constructor, turning its ValueError into a SceneError."""
+    try:
+        return build(*args)
+    except (ValueError, QhullError) as exc:
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else "does not describe a convex volume"
+        raise SceneError(path, text) from None
+
+
+# ----------------------------------------------------------------------------
+# Rules across sections
+# ----------------------------------------------------------------------------
+
+
+def _fmt(x: np.ndarray) -> list:
+    return [float(f"{v:.6g}") for v in x]
+
+
+def _nearest(obstacles, point: np.ndarray) -> tuple[str, float]:
+    d = [float(poly.point_distance(point[None], o.polytope)[0]) for o in obstacles]
+    k = int(np.argmin(d))
+    return obstacles[k].name, d[k]
+
+
+def _check_ground(start, points, ground, clearance) -> None:
+    if ground is None:
+        return
+    if start[2] < ground:
+        raise SceneError("start", f"is below ground (z {ground:g})", _fmt(start))
+    low = np.flatnonzero(points[:, 2] < ground + clearance)
+    if len(low):
+        i = int(low[0])
+        raise SceneError(
+            f"inspection_points[{i}]",
+            f"is {points[i, 2] - ground:.3g} m above ground (z {ground:g}), less than vehicle.clearance {clearance:g}",
+            _fmt(points[i]),
+        )
+
+
+def _check_clearance(obstacles, obstacle_set, start, points, clearance) -> None:
+    if not obstacles:
+        return
+    for path, x in (("start", start[None]), ("inspection_points", points)):
+        ok = poly.points_clearance_ok(obstacle_set, x, clearance)
+        bad = np.flatnonzero(~ok)
+        if len(bad):
+            i = int(bad[0])
+            name, d = _nearest(obstacles, x[i])
+            where = path if path == "start" else f"{path}[{i}]"
+            text = f"is inside obstacle {name!r}" if d == 0 else f"is {d:.3g} m from obstacle {name!r}"
+            raise SceneError(where, f"{text}, nearer than vehicle.clearance {clearance:g}", _fmt(x[i]))
+
+
+def _check_takeoff(obstacles, obstacle_set, start, ground, clearance) -> None:
+    if not obstacles:
+        return
+    top = start + np.array([0.0, 0.0, takeoff_height(start, ground, clearance)])
+    if not poly.segments_clearance_ok(obstacle_set, start[None], top[None], clearance)[0]:
+        d = [float(poly.segment_distance(start[None], top[None], o.polytope)[0]) for o in obstacles]
+        k = int(np.argmin(d))
+        raise SceneError(
+            "start",
+            f"the take-off and landing column up to z {top[2]:g} passes {d[k]:.3g} m from obstacle "
+            f"{obstacles[k].name!r}, nearer than vehicle.clearance {clearance:g}",
+            _fmt(start),
+        )
+
+
+def _check_ceiling(start, points, ground, clearance, ceiling) -> None:
+    rel = points[:, 2] - start[2]
+    high = np.flatnonzero(rel > ceiling)
+    if len(high):
+        i = int(high[0])
+        raise SceneError(
+            f"inspection_points[{i}]",
+            f"is {rel[i]:.3g} m above start, higher than geofence.max_altitude {ceiling:g}",
+            _fmt(points[i]),
+        )
+    climb = takeoff_height(start, ground, clearance)
+    if climb > ceiling:
+        raise SceneError("geofence.max_altitude", f"is below the take-off height {climb:g} m above start", ceiling)
