@@ -148,6 +148,8 @@ def check_keys(value: dict, known, path: str) -> None:
             continue
         where = f"{path}.{key}" if path else str(key)
         hint = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+        if not hint and len(str(key)) >= 3:  # an abbreviation: 'pos' for 'position'
+            hint = [k for k in known if str(key).lower() in k][:1]
         text = f"unknown key {key!r}"
         text += f"; did you mean {hint[0]!r}?" if hint else f"; known keys: {', '.join(known)}"
         raise SceneError(where, text)

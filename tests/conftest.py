@@ -1,0 +1,50 @@
+"""Shared paths and session fixtures of the test suite.
+
+Constants
+---------
+ROOT, MISSIONS, SCENES, BAD_SCENES
+    The repository, its shipped ``missions/`` folder, the test scenes folder
+    ``tests/data/scenes/`` and its ``bad/`` subfolder (one file per broken rule).
+
+Fixtures (session-scoped: loaded once; a ``Scene`` is frozen, do not mutate its arrays)
+--------
+bridge_scene
+    ``missions/bridge.yaml``: the paper's six pylons, 180 points.
+gas_station_scene
+    ``missions/gas_station.yaml``: the paper's Fig. 1, 20 points.
+tiny_scene
+    ``tests/data/scenes/tiny.yaml``: one block, four points, 200 roadmap points.
+
+Add fixtures here only when several test modules share them; keep each documented.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from missionplan.scene import Scene, load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+MISSIONS = ROOT / "missions"
+SCENES = ROOT / "tests" / "data" / "scenes"
+BAD_SCENES = SCENES / "bad"
+
+
+@pytest.fixture(scope="session")
+def bridge_scene() -> Scene:
+    """The shipped bridge scene (6 pylons, 30 points each)."""
+    return load_scene(MISSIONS / "bridge.yaml")
+
+
+@pytest.fixture(scope="session")
+def gas_station_scene() -> Scene:
+    """The shipped gas station scene (all three obstacle forms)."""
+    return load_scene(MISSIONS / "gas_station.yaml")
+
+
+@pytest.fixture(scope="session")
+def tiny_scene() -> Scene:
+    """The tiny test scene: one 2 x 2 x 3 m block, four points, small planner counts."""
+    return load_scene(SCENES / "tiny.yaml")

@@ -1,0 +1,3 @@
+# expect: scene
+# message: mapping
+# nothing here

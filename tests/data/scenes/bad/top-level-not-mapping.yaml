@@ -1,0 +1,3 @@
+# expect: scene
+# message: mapping
+- [1, 2, 3]
