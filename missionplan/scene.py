@@ -264,7 +264,8 @@ def parse_scene(mapping, *, source: str = "<mapping>") -> Scene:
     if isinstance(version, bool) or not isinstance(version, int) or version != 1:
         raise SceneError("missionplan", "must be 1 (the only scene format version)", version)
     # Sizes first: an absurd scene is refused before any work is done on it.
-    raw_obstacles = P.sized_list(top.get("obstacles") or [], "obstacles", limit=LIMITS["obstacles"])
+    raw_obstacles = top.get("obstacles")
+    raw_obstacles = [] if raw_obstacles is None else P.sized_list(raw_obstacles, "obstacles", limit=LIMITS["obstacles"])
     raw_points = P.sized_list(
         P.require(top, "inspection_points", ""), "inspection_points", limit=LIMITS["inspection_points"]
     )
