@@ -120,7 +120,11 @@ class PlannerParams:
 
 @dataclass(frozen=True, eq=False)
 class Obstacle:
-    """A named convex obstacle, with the zone label the user gave (or ``None``)."""
+    """A named convex obstacle, with the zone label the user gave (or ``None``).
+
+    ``name`` is the user's, or ``obstacle-<index>`` (0-based, as listed) when
+    the scene gives none; names are unique within a scene.
+    """
 
     name: str
     polytope: Polytope
