@@ -1,0 +1,41 @@
+"""Software-in-the-loop simulation of the paper's quadrotor (Sections 2.1 and 3.1).
+
+The vehicle of eqs. 1-3 (rotor lift and drag, eq. 2's inputs, rigid-body
+dynamics with the gyroscopic term), three nested control loops tracking
+``[x, y, z, psi]`` references, and the paper's waypoint switching. It knows
+nothing about planning: it takes plain waypoints in local ENU metres.
+
+Public API
+----------
+QuadrotorParams : parameters with documented defaults (``from_yaml``, ``replace``)
+Waypoint : one waypoint (takeoff / waypoint / land)
+Flight : a steppable simulation (``step``, ``replace_waypoints``, state properties)
+fly : run a Flight to its end -> FlightResult
+leg_times : batch simulated time of polyline legs (edge weights)
+"""
+
+from __future__ import annotations
+
+from .flight import Flight as Flight
+from .flight import Waypoint as Waypoint
+from .flight import fly as fly
+from .flight import leg_times as leg_times
+from .params import ParamsError as ParamsError
+from .params import QuadrotorParams as QuadrotorParams
+from .result import COLUMNS as COLUMNS
+from .result import FlightResult as FlightResult
+from .result import plot_positions as plot_positions
+from .result import trajectory_csv as trajectory_csv
+
+__all__ = [
+    "QuadrotorParams",
+    "ParamsError",
+    "Waypoint",
+    "Flight",
+    "fly",
+    "leg_times",
+    "FlightResult",
+    "COLUMNS",
+    "trajectory_csv",
+    "plot_positions",
+]
