@@ -47,9 +47,9 @@ def enu_to_geodetic(points, origin) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
     Examples
     --------
-    >>> lat, lon, alt = enu_to_geodetic([[0.0, 0.0, 5.0]], (45.0, 9.0, 100.0))
-    >>> float(lat[0]), float(lon[0]), round(float(alt[0]), 6)
-    (45.0, 9.0, 105.0)
+    >>> lat, lon, alt = enu_to_geodetic([[1000.0, 0.0, 5.0]], (45.0, 9.0, 100.0))
+    >>> round(float(lat[0]), 6), round(float(lon[0]), 6), round(float(alt[0]), 3)
+    (44.999999, 9.012683, 105.078)
     """
     p = np.atleast_2d(np.asarray(points, dtype=float))
     if p.ndim != 2 or p.shape[1] != 3:

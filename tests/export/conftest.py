@@ -40,6 +40,12 @@ def make_mission(*, origin=ORIGIN, gimbal=False, camera=None) -> Mission:
 
 
 @pytest.fixture
+def build_mission():
+    """The `make_mission` factory, for tests that need variants."""
+    return make_mission
+
+
+@pytest.fixture
 def mission() -> Mission:
     return make_mission()
 
