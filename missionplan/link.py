@@ -1,0 +1,613 @@
+"""Missions to and from a MAVLink vehicle, through MAVSDK (the ``mavsdk`` 4.x package).
+
+One code path for every vehicle: a PX4 SITL, a real drone, or the built-in
+simulator (`sitl.mavlink_vehicle`). :class:`VehicleLink` connects with a
+MAVSDK connection URL (``udpin://0.0.0.0:14540``, ``udpout://HOST:PORT``,
+``tcpout://HOST:PORT``, ``serial:///dev/ttyUSB0:57600``), then:
+
+* `VehicleLink.upload` sends raw MAVLink items (MISSION_ITEM_INT, yaw in
+  param4 of each waypoint) and `VehicleLink.download` reads them back;
+  `compare_items` checks them item by item, to MAVLink's precision;
+* `VehicleLink.check_yaw_mode` reads PX4's ``MIS_YAWMODE`` (PX4 follows
+  waypoint yaw only when it is 0) and can set it;
+* `VehicleLink.fly` arms, starts the mission and follows it to the landing.
+
+Every wait is bounded: a vehicle that does not answer gives a
+:class:`~missionplan.errors.LinkError` naming what it did not answer, never
+a hang. MAVSDK is imported inside the functions (an edge dependency).
+The library never prints: progress and warnings go to callbacks.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import queue
+import re
+import threading
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from .errors import LinkError, MissionFileError
+
+__all__ = [
+    "VehicleLink",
+    "UploadReport",
+    "FlightReport",
+    "Progress",
+    "compare_items",
+    "item_tuple",
+    "import_plan_items",
+    "upload_mission",
+    "fly_mission",
+    "report_json",
+]
+
+log = logging.getLogger("missionplan")
+
+_POSITIONAL_FRAMES = (0, 3, 5, 6)
+_FLIGHT_TIME = re.compile(r"flight time ([0-9.]+) s")
+
+
+def item_tuple(item) -> tuple:
+    """The fields of a MAVSDK raw ``MissionItem`` that a round trip must keep, in MAVLink order."""
+    return (int(item.seq), int(item.frame), int(item.command), int(item.autocontinue), float(item.param1),
+            float(item.param2), float(item.param3), float(item.param4), int(item.x), int(item.y), float(item.z),
+            int(item.mission_type))
+
+
+_FIELDS = ("seq", "frame", "command", "autocontinue", "param1", "param2", "param3", "param4", "x", "y", "z",
+           "mission_type")
+
+
+def _float_equal(a: float, b: float) -> bool:
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    # MAVLink params are float32: a round trip may keep only float32's 24-bit mantissa.
+    return abs(a - b) <= 1e-6 * max(1.0, abs(a), abs(b))
+
+
+def compare_items(sent, received) -> list[str]:
+    """Differences between two raw item lists, beyond MAVLink's precision.
+
+    Integer fields (sequence, frame, command, autocontinue, latitude and
+    longitude in 1e-7 degrees, mission type) must be equal; float32 fields
+    (param1-4, z) equal to float32 precision, NaN matching NaN. The
+    ``current`` flag is not compared (a vehicle marks its current item).
+
+    Returns
+    -------
+    list of str
+        One line per difference (empty when the lists agree).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as I
+    >>> a = I(seq=0, frame=3, command=16, autocontinue=1, param1=0.0, param2=0.3, param3=0.0,
+    ...       param4=float("nan"), x=1, y=2, z=5.0, mission_type=0)
+    >>> compare_items([a], [a])
+    []
+    >>> compare_items([a], [I(**{**vars(a), "x": 3})])
+    ['item 0 (command 16): x sent 1, received 3']
+    """
+    out = []
+    if len(sent) != len(received):
+        out.append(f"{len(sent)} items sent, {len(received)} received")
+    for k, (a, b) in enumerate(zip(sent, received)):
+        ta, tb = item_tuple(a), item_tuple(b)
+        for name, va, vb in zip(_FIELDS, ta, tb):
+            same = _float_equal(va, vb) if isinstance(va, float) else va == vb
+            if not same:
+                out.append(f"item {k} (command {ta[2]}): {name} sent {va!r}, received {vb!r}")
+    return out
+
+
+@dataclass(frozen=True)
+class Progress:
+    """One progress update of a flight (what a progress bar shows)."""
+
+    current: int        # items done (MAVSDK's mission progress: current == total at the end)
+    total: int
+    distance_m: float   # flown so far, from position telemetry
+    elapsed_s: float    # wall-clock seconds since the mission started
+    relative_alt_m: float
+
+
+@dataclass
+class UploadReport:
+    """What an upload did. ``verified`` is True when the download matched item by item."""
+
+    url: str
+    autopilot: str
+    items: int
+    verified: bool = False
+    yaw_mode: int | None = None
+    yaw_mode_set: bool = False
+    warnings: list = field(default_factory=list)
+    connect_s: float = 0.0
+    upload_s: float = 0.0
+    verify_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def summary(self) -> str:
+        lines = [f"vehicle      {self.autopilot} on {self.url}",
+                 f"uploaded     {self.items} items in {self.upload_s:.2f} s",
+                 f"verified     {'identical after download' if self.verified else 'not verified'}"
+                 f" ({self.verify_s:.2f} s)"]
+        if self.yaw_mode is not None:
+            lines.append(f"MIS_YAWMODE  {self.yaw_mode}" + (" (set by us)" if self.yaw_mode_set else ""))
+        lines += [f"warning      {w}" for w in self.warnings]
+        return "\n".join(lines)
+
+
+@dataclass
+class FlightReport:
+    """How a flight went, from the vehicle's telemetry.
+
+    ``outcome`` is "landed" (mission finished, on the ground), "crashed"
+    (the vehicle reported a crash) or "disarmed" (it stopped before the end).
+    ``reached`` lists item numbers in the order MAVSDK reported them done.
+    """
+
+    upload: UploadReport
+    outcome: str = ""
+    total: int = 0
+    reached: list = field(default_factory=list)
+    in_order: bool = False
+    elapsed_s: float = 0.0
+    vehicle_flight_time_s: float | None = None
+    distance_m: float = 0.0
+    landing_offset_m: float | None = None
+    final_position: list | None = None
+    statustext: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def summary(self) -> str:
+        ft = "" if self.vehicle_flight_time_s is None else f", vehicle clock {self.vehicle_flight_time_s:.2f} s"
+        lines = [self.upload.summary(),
+                 f"outcome      {self.outcome}",
+                 f"items        {len(set(self.reached))} of {self.total} reached"
+                 + (" in order" if self.in_order else " (not in order)"),
+                 f"time         {self.elapsed_s:.1f} s wall{ft}",
+                 f"distance     {self.distance_m:.1f} m"]
+        if self.landing_offset_m is not None:
+            lines.append(f"landing      {self.landing_offset_m:.2f} m from home")
+        return "\n".join(lines)
+
+
+def _result_text(result) -> str:
+    name = getattr(result, "name", str(result))
+    return {
+        "TIMEOUT": "no answer from the vehicle (timed out)",
+        "DENIED": "the vehicle refused",
+        "BUSY": "the vehicle is busy with another transfer",
+        "NO_SYSTEM": "no vehicle connected",
+        "PROTOCOL_ERROR": "the vehicle broke the mission protocol",
+        "INT_MESSAGES_NOT_SUPPORTED": "the vehicle does not support MISSION_ITEM_INT",
+        "TOO_MANY_MISSION_ITEMS": "too many items for the vehicle",
+        "UNSUPPORTED": "the vehicle does not support an item",
+        "INVALID_SEQUENCE": "the vehicle asked for items out of sequence",
+        "TRANSFER_CANCELLED": "the transfer was cancelled",
+        "COMMAND_DENIED": "the vehicle refused the command",
+        "NO_MISSION_AVAILABLE": "no mission on the vehicle",
+    }.get(name, name.lower().replace("_", " "))
+
+
+class VehicleLink:
+    """A MAVSDK connection to one autopilot; a context manager.
+
+    Parameters
+    ----------
+    url : str
+        MAVSDK connection URL, e.g. ``udpin://0.0.0.0:14540``.
+    timeout : float
+        Seconds to wait for the vehicle's heartbeat, and for each request.
+
+    Raises
+    ------
+    LinkError
+        The URL cannot be opened, or no autopilot is heard within ``timeout``.
+    """
+
+    def __init__(self, url: str, *, timeout: float = 10.0) -> None:
+        self.url = url
+        self.timeout = float(timeout)
+        self._mavsdk = None
+        self.system = None
+        self.connect_s = 0.0
+
+    # ------------------------------------------------------------ connection
+
+    def __enter__(self) -> "VehicleLink":
+        self.open()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def open(self) -> None:
+        from mavsdk import ComponentType, Configuration, Mavsdk
+        from mavsdk.plugins.action import Action
+        from mavsdk.plugins.mission_raw import MissionRaw
+        from mavsdk.plugins.param import Param
+        from mavsdk.plugins.telemetry import Telemetry
+
+        t0 = time.monotonic()
+        self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        try:
+            self._mavsdk.add_any_connection_with_handle(self.url)
+        except Exception as exc:  # MAVSDK's ConnectionError, with its result name
+            self.close()
+            raise LinkError(f"--connect {self.url}: cannot open ({exc})") from None
+        box: list = []
+        done = threading.Event()
+
+        def found(system):
+            box.append(system)
+            done.set()
+
+        handle = self._mavsdk.first_autopilot_async(self.timeout, found)
+        finished = done.wait(self.timeout + 2.0)
+        self._mavsdk.cancel_first_autopilot(handle)
+        if not finished or not box or box[0] is None:
+            self.close()
+            raise LinkError(f"--connect {self.url}: no MAVLink autopilot heard within {self.timeout:g} s "
+                            "(is the vehicle running and sending to this address?)")
+        self.system = box[0]
+        self.mission = MissionRaw(self.system)
+        self.action = Action(self.system)
+        self.param = Param(self.system)
+        self.telemetry = Telemetry(self.system)
+        self.connect_s = time.monotonic() - t0
+
+    def close(self) -> None:
+        if self._mavsdk is not None:
+            self._mavsdk.destroy()
+            self._mavsdk = None
+
+    @property
+    def autopilot(self) -> str:
+        """"PX4", "ARDUPILOT", "GENERIC" or "UNKNOWN", from the heartbeat."""
+        return self.system.autopilot_type().name
+
+    # ------------------------------------------------------------ bounded calls
+
+    def _wait_async(self, start: Callable, what: str, timeout: float | None = None):
+        """Run a MAVSDK ``*_async`` call and wait for its callback, at most ``timeout`` s."""
+        timeout = self.timeout if timeout is None else timeout
+        box: list = []
+        done = threading.Event()
+
+        def callback(result, *rest):
+            box.append((result, rest[:-1]))  # the last argument is MAVSDK's user_data
+            done.set()
+
+        start(callback)
+        if not done.wait(timeout):
+            raise LinkError(f"{what}: no answer from the vehicle within {timeout:g} s")
+        return box[0]
+
+    def _blocking(self, fn: Callable, what: str, timeout: float | None = None):
+        """Run a blocking MAVSDK call in a daemon thread, waiting at most ``timeout`` s."""
+        timeout = self.timeout if timeout is None else timeout
+        box: list = []
+
+        def run():
+            try:
+                box.append((True, fn()))
+            except Exception as exc:  # handed to the caller's thread
+                box.append((False, exc))
+
+        th = threading.Thread(target=run, daemon=True, name=f"mavsdk {what}")
+        th.start()
+        th.join(timeout)
+        if not box:
+            raise LinkError(f"{what}: no answer from the vehicle within {timeout:g} s")
+        ok, value = box[0]
+        if not ok:
+            raise value
+        return value
+
+    # ------------------------------------------------------------ missions
+
+    def import_plan(self, path) -> tuple[list, tuple]:
+        """Raw items of a QGroundControl .plan, read by MAVSDK's own importer, and its home.
+
+        The file is first read by the project's reader
+        (`missionplan.export.qgc_plan.read_qgc_plan`), which names what is
+        wrong with a bad file; MAVSDK's result is then checked against it,
+        because MAVSDK reads some forms (the 4-param + ``coordinate`` item)
+        silently as latitude = longitude = 0.
+        """
+        return import_plan_items(path, self.mission)
+
+    def upload(self, items, *, timeout: float | None = None) -> float:
+        """Upload raw items (the vehicle's mission is replaced once all arrived); seconds taken."""
+        timeout = max(self.timeout, 2.0 + 0.5 * len(items)) if timeout is None else timeout
+        t0 = time.monotonic()
+        try:
+            result, _ = self._wait_async(lambda cb: self.mission.upload_mission_async(list(items), cb),
+                                         f"mission upload ({len(items)} items)", timeout)
+        except LinkError:
+            try:
+                self.mission.cancel_mission_upload()
+            except Exception:  # nothing to cancel
+                pass
+            raise
+        if result.name != "SUCCESS":
+            raise LinkError(f"mission upload ({len(items)} items) to {self.url} failed: {_result_text(result)}")
+        return time.monotonic() - t0
+
+    def download(self, *, timeout: float | None = None) -> list:
+        """The vehicle's mission as raw items."""
+        result, rest = self._wait_async(self.mission.download_mission_async, "mission download",
+                                        timeout if timeout is not None else max(self.timeout, 10.0))
+        if result.name != "SUCCESS":
+            raise LinkError(f"mission download from {self.url} failed: {_result_text(result)}")
+        return list(rest[0])
+
+    def check_yaw_mode(self, *, set_zero: bool = False) -> tuple[int | None, bool, list]:
+        """Read PX4's MIS_YAWMODE; set it to 0 when asked. Returns (value, was_set, warnings)."""
+        if self.autopilot != "PX4":
+            return None, False, [f"autopilot {self.autopilot}: its yaw behaviour is not checked; make sure it "
+                                 "follows waypoint yaw (param 4)"]
+        try:
+            value = int(self._blocking(lambda: self.param.get_param_int("MIS_YAWMODE"), "reading MIS_YAWMODE"))
+        except Exception as exc:
+            return None, False, [f"could not read MIS_YAWMODE ({exc}); yaw setpoints may be ignored"]
+        if value == 0:
+            return 0, False, []
+        if not set_zero:
+            return value, False, [f"MIS_YAWMODE is {value}: PX4 will face the next waypoint and ignore the "
+                                  "mission's yaw setpoints; pass --set-yaw-mode to set it to 0"]
+        try:
+            self._blocking(lambda: self.param.set_param_int("MIS_YAWMODE", 0), "setting MIS_YAWMODE")
+            value = int(self._blocking(lambda: self.param.get_param_int("MIS_YAWMODE"), "reading MIS_YAWMODE"))
+        except Exception as exc:
+            raise LinkError(f"--set-yaw-mode: could not set MIS_YAWMODE to 0 ({exc})") from None
+        if value != 0:
+            raise LinkError(f"--set-yaw-mode: MIS_YAWMODE reads {value} after setting it to 0")
+        return 0, True, []
+
+    # ------------------------------------------------------------ flying
+
+    def fly(self, total: int, *, home=None, timeout: float, on_progress: Callable | None = None,
+            silence_s: float = 10.0) -> dict:
+        """Arm, start the uploaded mission and follow it until it lands (or fails).
+
+        Parameters
+        ----------
+        total : int
+            Items in the mission.
+        home : (lat, lon, alt), optional
+            Planned home, for the landing offset.
+        timeout : float
+            Wall-clock seconds the whole flight may take.
+        on_progress : callable(Progress), optional
+        silence_s : float
+            Seconds without telemetry after which the vehicle counts as lost.
+
+        Returns
+        -------
+        dict
+            The fields of :class:`FlightReport` after ``upload``.
+
+        Raises
+        ------
+        LinkError
+            Arming or the mission start is refused, the vehicle goes silent,
+            or the flight does not end within ``timeout``.
+        """
+        from mavsdk.plugins.telemetry import LandedState
+
+        from .geodesy import geodetic_to_enu
+
+        events: queue.Queue = queue.Queue()
+        subs = [
+            (self.mission.unsubscribe_mission_progress,
+             self.mission.subscribe_mission_progress(lambda p, u: events.put(("progress", (p.current, p.total))))),
+            (self.telemetry.unsubscribe_position, self.telemetry.subscribe_position(lambda p, u: events.put(
+                ("position", (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m, p.relative_altitude_m))))),
+            (self.telemetry.unsubscribe_landed_state,
+             self.telemetry.subscribe_landed_state(lambda s, u: events.put(("landed", s)))),
+            (self.telemetry.unsubscribe_armed, self.telemetry.subscribe_armed(lambda a, u: events.put(("armed", a)))),
+            (self.telemetry.unsubscribe_status_text,
+             self.telemetry.subscribe_status_text(lambda s, u: events.put(("text", (s.type.name, s.text))))),
+        ]
+        rep: dict = {"outcome": "", "total": total, "reached": [], "in_order": False, "elapsed_s": 0.0,
+                     "vehicle_flight_time_s": None, "distance_m": 0.0, "landing_offset_m": None,
+                     "final_position": None, "statustext": []}
+        try:
+            result, _ = self._wait_async(self.action.arm_async, "arming")
+            if result.name != "SUCCESS":
+                raise LinkError(f"arming refused: {_result_text(result)} ({result.name})")
+            result, _ = self._wait_async(self.mission.start_mission_async, "mission start")
+            if result.name != "SUCCESS":
+                raise LinkError(f"mission start refused: {_result_text(result)} ({result.name})")
+            self._follow(events, rep, total, home, timeout, on_progress, silence_s, LandedState, geodetic_to_enu)
+        finally:
+            for unsub, handle in subs:
+                try:
+                    unsub(handle)
+                except Exception:  # the plugin is gone already
+                    pass
+        return rep
+
+    def _follow(self, events, rep, total, home, timeout, on_progress, silence_s, LandedState, to_enu) -> None:
+        t0 = time.monotonic()
+        last_heard = t0
+        current = 0
+        prev_pos = None
+        last_pos = None
+        armed_seen = in_air_seen = False
+        landed = None
+        while True:
+            now = time.monotonic()
+            if now - t0 > timeout:
+                raise LinkError(f"flight not finished within {timeout:g} s (item {current} of {total} done)")
+            if now - last_heard > silence_s:
+                raise LinkError(f"lost the vehicle: no telemetry for {silence_s:g} s (item {current} of {total} done)")
+            try:
+                kind, data = events.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            last_heard = time.monotonic()
+            if kind == "progress":
+                cur, tot = data
+                if tot > 0 and cur > current:
+                    rep["reached"].extend(range(current, min(cur, tot)))
+                    current = min(cur, tot)
+            elif kind == "position":
+                lat, lon, amsl, rel = data
+                if math.isfinite(lat) and math.isfinite(lon):
+                    last_pos = data
+                    if prev_pos is not None:
+                        d = to_enu([lat], [lon], [amsl], prev_pos[:3])[0]
+                        rep["distance_m"] += float(math.sqrt(float(d @ d)))
+                    prev_pos = data
+            elif kind == "landed":
+                landed = data
+                in_air_seen |= data in (LandedState.IN_AIR, LandedState.TAKING_OFF, LandedState.LANDING)
+            elif kind == "armed":
+                armed_seen |= bool(data)
+                if not data and armed_seen:
+                    rep["_disarmed"] = True
+            elif kind == "text":
+                level, text = data
+                rep["statustext"].append(f"{level.lower()}: {text}")
+                m = _FLIGHT_TIME.search(text)
+                if m:
+                    rep["vehicle_flight_time_s"] = float(m.group(1))
+                if "crash" in text.lower():
+                    rep["outcome"] = "crashed"
+            if on_progress is not None and kind in ("progress", "position"):
+                on_progress(Progress(current, total, rep["distance_m"], time.monotonic() - t0,
+                                     last_pos[3] if last_pos else math.nan))
+            finished = current >= total and total > 0
+            disarmed = rep.get("_disarmed", False)
+            if rep["outcome"] == "crashed" and disarmed:
+                break
+            if finished and (disarmed or (in_air_seen and landed == LandedState.ON_GROUND)):
+                rep["outcome"] = "landed"
+                # Collect the last messages (flight time) for a moment.
+                end = time.monotonic() + 0.5
+                while time.monotonic() < end:
+                    try:
+                        kind, data = events.get(timeout=0.1)
+                    except queue.Empty:
+                        continue
+                    if kind == "text":
+                        rep["statustext"].append(f"{data[0].lower()}: {data[1]}")
+                        m = _FLIGHT_TIME.search(data[1])
+                        if m:
+                            rep["vehicle_flight_time_s"] = float(m.group(1))
+                    elif kind == "position":
+                        last_pos = data
+                break
+            if disarmed and not finished:
+                rep["outcome"] = "disarmed"
+                break
+        rep.pop("_disarmed", None)
+        rep["elapsed_s"] = time.monotonic() - t0
+        rep["in_order"] = rep["reached"] == list(range(total))
+        if last_pos is not None:
+            rep["final_position"] = list(last_pos)
+            if home is not None:
+                d = to_enu([last_pos[0]], [last_pos[1]], [home[2]], home)[0]
+                rep["landing_offset_m"] = float(math.hypot(d[0], d[1]))
+
+
+# ---------------------------------------------------------------- plan files
+
+
+def import_plan_items(path, mission_raw) -> tuple[list, tuple]:
+    """MAVSDK's import of a .plan, checked against the project's reader; see `VehicleLink.import_plan`.
+
+    Returns
+    -------
+    items : list of mavsdk MissionRaw.MissionItem
+    home : (lat deg, lon deg, alt m AMSL)
+        The plan's ``plannedHomePosition``.
+    """
+    from .export.qgc_plan import read_qgc_plan
+
+    path = Path(path)
+    home, ours = read_qgc_plan(path)  # MissionFileError naming the problem
+    try:
+        data = mission_raw.import_qgroundcontrol_mission(str(path))
+    except Exception as exc:
+        raise MissionFileError(f"{path}: MAVSDK cannot import this plan ({exc})") from None
+    items = list(data.mission_items)
+    if len(items) != len(ours):
+        raise MissionFileError(f"{path}: MAVSDK read {len(items)} items, the plan has {len(ours)}")
+    for k, (a, b) in enumerate(zip(items, ours)):
+        if b.frame in _POSITIONAL_FRAMES and (abs(a.x - round(b.x * 1e7)) > 1 or abs(a.y - round(b.y * 1e7)) > 1):
+            raise MissionFileError(f"{path}: item {k}: MAVSDK read latitude/longitude {a.x * 1e-7:.7f}, "
+                                   f"{a.y * 1e-7:.7f}, the plan says {b.x:.7f}, {b.y:.7f}")
+        if a.command != b.command:
+            raise MissionFileError(f"{path}: item {k}: MAVSDK read command {a.command}, the plan says {b.command}")
+    return items, home
+
+
+def _yaw_warnings(items) -> list:
+    missing = [k for k, it in enumerate(items) if it.command == 16 and not math.isfinite(it.param4)]
+    if not missing:
+        return []
+    shown = ", ".join(map(str, missing[:8])) + (" ..." if len(missing) > 8 else "")
+    return [f"{len(missing)} waypoints without a yaw setpoint (param 4 NaN): items {shown}"]
+
+
+def upload_mission(link: VehicleLink, items, *, set_yaw_mode: bool = False, timeout: float | None = None,
+                   home=None) -> UploadReport:
+    """Check yaw handling, upload ``items``, download them back and compare.
+
+    Raises
+    ------
+    LinkError
+        The upload fails, or the vehicle's copy differs (the first
+        differences are named).
+    """
+    rep = UploadReport(url=link.url, autopilot=link.autopilot, items=len(items), connect_s=link.connect_s)
+    rep.warnings += _yaw_warnings(items)
+    rep.yaw_mode, rep.yaw_mode_set, warn = link.check_yaw_mode(set_zero=set_yaw_mode)
+    rep.warnings += warn
+    for w in rep.warnings:
+        log.warning("%s", w)
+    rep.upload_s = link.upload(items, timeout=timeout)
+    t0 = time.monotonic()
+    back = link.download(timeout=timeout)
+    diff = compare_items(items, back)
+    rep.verify_s = time.monotonic() - t0
+    if diff:
+        more = f" (and {len(diff) - 3} more)" if len(diff) > 3 else ""
+        raise LinkError(f"the vehicle's mission differs from the one sent: {'; '.join(diff[:3])}{more}")
+    rep.verified = True
+    return rep
+
+
+def fly_mission(link: VehicleLink, items, *, home=None, set_yaw_mode: bool = False, timeout: float | None = None,
+                flight_timeout: float = 600.0, on_progress: Callable | None = None) -> FlightReport:
+    """`upload_mission`, then `VehicleLink.fly`; returns the :class:`FlightReport`."""
+    up = upload_mission(link, items, set_yaw_mode=set_yaw_mode, timeout=timeout, home=home)
+    data = link.fly(len(items), home=home, timeout=flight_timeout, on_progress=on_progress)
+    return FlightReport(upload=up, **data)
+
+
+def report_json(report) -> str:
+    """One JSON object (NaN written as null)."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+    return json.dumps(clean(report.to_dict()), sort_keys=True)

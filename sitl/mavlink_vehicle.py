@@ -1,0 +1,882 @@
+"""The built-in quadrotor as a MAVLink vehicle, reachable the way a PX4 SITL is.
+
+:class:`MavlinkVehicle` wraps the simulator (``sitl.Flight``) in enough
+MAVLink (v2, common dialect, written on pymavlink's message codec) for
+MAVSDK and QGroundControl to fly it as a PX4 multicopter:
+
+* HEARTBEAT from component 1: MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_PX4, PX4's
+  custom-mode encoding (``main << 16 | sub << 24``; AUTO = 4 with
+  LOITER = 3, MISSION = 4).
+* The mission protocol with MISSION_ITEM_INT: upload, download, clear, set
+  current; the vehicle re-sends each MISSION_REQUEST_INT after 250 ms, up to
+  5 times, then cancels (the protocol's recommended timeouts); a mission
+  replaces the old one only once fully received (the old one keeps flying
+  meanwhile). MISSION_CURRENT and MISSION_ITEM_REACHED as items go by.
+* COMMAND_LONG / COMMAND_INT: ARM_DISARM, DO_SET_MODE, MISSION_START,
+  DO_SET_MISSION_CURRENT, REQUEST_MESSAGE, with a COMMAND_ACK for every
+  command (UNSUPPORTED for the others).
+* Telemetry: GLOBAL_POSITION_INT, ATTITUDE, SYS_STATUS, HOME_POSITION,
+  EXTENDED_SYS_STATE, STATUSTEXT.
+* The parameter protocol for a few PX4 parameters (``MIS_YAWMODE``,
+  ``NAV_ACC_RAD``), INT32 values encoded bytewise as PX4 does.
+
+Yaw: with ``MIS_YAWMODE = 0`` (this vehicle's default) the vehicle follows
+each waypoint's param4, as the paper's controller tracks psi; with any other
+value it faces the next waypoint, as PX4's default (1) does.
+
+Given a scene, flying into an obstacle is a crash: a STATUSTEXT (CRITICAL),
+the vehicle disarmed where it hit, and further arming refused.
+
+Time: the simulation runs ``speedup`` times faster than the wall clock;
+heartbeats, telemetry and protocol timeouts follow the wall clock, so a
+ground station sees a normal link.
+
+Local frame: ENU metres about ``origin`` (the scene's, or the home position
+when there is no scene); the vehicle stands at ``start`` until it flies.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import select
+import socket
+import struct
+import time
+import zlib
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+
+__all__ = [
+    "MavlinkVehicle",
+    "Endpoint",
+    "parse_endpoint",
+    "px4_custom_mode",
+    "DEFAULT_OUTS",
+    "MISSION_ITEM_TIMEOUT_S",
+    "MISSION_RETRIES",
+]
+
+log = logging.getLogger("missionplan.sitl")
+
+#: Where PX4 SITL sends by default: QGroundControl, then MAVSDK and other APIs.
+DEFAULT_OUTS = ("udpout://127.0.0.1:14550", "udpout://127.0.0.1:14540")
+#: Mission protocol: re-send a MISSION_REQUEST_INT after this long without the item.
+MISSION_ITEM_TIMEOUT_S = 0.25
+#: Mission protocol: re-sends before the vehicle cancels a transfer.
+MISSION_RETRIES = 5
+
+# PX4 main and sub modes (px4_custom_mode.h).
+PX4_MAIN_AUTO = 4
+PX4_SUB_AUTO_LOITER = 3
+PX4_SUB_AUTO_MISSION = 4
+PX4_SUB_AUTO_RTL = 5
+PX4_SUB_AUTO_LAND = 6
+
+_POSITIONAL_FRAMES = (0, 3, 5, 6)
+_PARAM_INT32 = mavlink.MAV_PARAM_TYPE_INT32
+_PARAM_REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
+
+
+def px4_custom_mode(main: int, sub: int = 0) -> int:
+    """PX4's HEARTBEAT ``custom_mode``: main mode in bits 16-23, sub mode in 24-31.
+
+    Examples
+    --------
+    >>> hex(px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_MISSION))
+    '0x4040000'
+    """
+    return (int(main) << 16) | (int(sub) << 24)
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """One UDP link of the vehicle.
+
+    ``mode`` "out": the vehicle sends to ``host:port`` from an ephemeral port
+    (like PX4 SITL sending to 14540); "in": the vehicle listens on
+    ``host:port`` and answers whoever talks to it.
+    """
+
+    mode: str
+    host: str
+    port: int
+
+    @property
+    def url(self) -> str:
+        return f"udp{self.mode}://{self.host}:{self.port}"
+
+
+def parse_endpoint(url: str) -> Endpoint:
+    """Parse MAVSDK-style ``udpout://HOST:PORT`` or ``udpin://HOST:PORT``.
+
+    Raises
+    ------
+    ValueError
+        Another scheme, or no valid port. The message quotes the URL.
+
+    Examples
+    --------
+    >>> parse_endpoint("udpout://127.0.0.1:14540")
+    Endpoint(mode='out', host='127.0.0.1', port=14540)
+    """
+    text = str(url).strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep or scheme not in ("udpout", "udpin"):
+        raise ValueError(f"{url!r}: expected udpout://HOST:PORT or udpin://HOST:PORT")
+    host, sep, port = rest.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"{url!r}: expected udpout://HOST:PORT or udpin://HOST:PORT with a port 1-65535")
+    return Endpoint(scheme[3:], host, int(port))
+
+
+class _Link:
+    """A UDP socket plus its MAVLink parser; knows whom it talks to."""
+
+    def __init__(self, endpoint: Endpoint, bind_host: str) -> None:
+        self.endpoint = endpoint
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        if endpoint.mode == "in":
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            self.sock.bind((endpoint.host, endpoint.port))
+            self.remote = None
+        else:
+            self.sock.bind((bind_host, 0))
+            self.remote = (endpoint.host, endpoint.port)
+        self.sock.setblocking(False)
+        self.parser = mavlink.MAVLink(None, srcSystem=255, srcComponent=0)
+        self.parser.robust_parsing = True
+
+    def send(self, data: bytes) -> None:
+        if self.remote is None:
+            return
+        try:
+            self.sock.sendto(data, self.remote)
+        except OSError:  # nobody listening (ICMP port unreachable) is normal for UDP
+            pass
+
+    def receive(self) -> list:
+        out = []
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return out
+            except OSError:  # e.g. connection refused reported on the next call
+                continue
+            if self.endpoint.mode == "in":
+                self.remote = addr
+            msgs = self.parser.parse_buffer(data) or []
+            out.extend(m for m in msgs if m.get_type() != "BAD_DATA")
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+@dataclass
+class _Upload:
+    """An upload in progress (the vehicle is the receiver)."""
+
+    partner: tuple
+    link: _Link
+    count: int
+    mission_type: int
+    items: list = field(default_factory=list)
+    last_request: float = 0.0
+    retries: int = 0
+
+
+@dataclass
+class _Plan:
+    """A stored mission made ready to fly: waypoints and their item numbers."""
+
+    waypoints: list
+    wp_seq: list          # item seq of each waypoint
+    after: dict           # waypoint index -> seqs of the action items that follow it
+    leading: list         # action items before the first waypoint
+    speed: float | None
+
+
+def _item_fields(msg) -> tuple:
+    return (int(msg.frame), int(msg.command), int(msg.autocontinue), float(msg.param1), float(msg.param2),
+            float(msg.param3), float(msg.param4), int(msg.x), int(msg.y), float(msg.z))
+
+
+def _mission_id(items: list) -> int:
+    data = b"".join(struct.pack("<BHBffffiif", *it) for it in items)
+    return zlib.crc32(data) & 0xFFFFFFFF
+
+
+class MavlinkVehicle:
+    """The SITL quadrotor behind a MAVLink face.
+
+    Parameters
+    ----------
+    home : (lat deg, lon deg, alt m AMSL), optional
+        Where the vehicle stands, when there is no ``scene``.
+    scene : Scene, optional
+        Gives ``origin``, ``start`` (the vehicle stands there), the cruise
+        speed default and the obstacles (flying into one is a crash).
+    outs : sequence of str
+        ``udpout://`` / ``udpin://`` URLs (see `parse_endpoint`).
+    speedup : float
+        Simulated seconds per wall-clock second.
+    bind_host : str
+        Local address of the sockets of ``udpout`` links.
+    params : QuadrotorParams, optional
+        Simulator parameters (``sitl.QuadrotorParams()`` by default).
+    dt : float, optional
+        Simulator step, seconds (the simulator's default when omitted).
+    yaw_mode : int
+        Initial ``MIS_YAWMODE``: 0 follows waypoint yaw, else face the next waypoint.
+    body_radius : float
+        Metres: a crash is the vehicle centre coming this near an obstacle.
+    sim : module-like, optional
+        Provides ``Flight``, ``Waypoint`` and ``QuadrotorParams`` (the
+        ``sitl`` package by default); tests may pass a stand-in.
+    on_event : callable(str, dict), optional
+        Called with ("armed", ...), ("reached", {"seq", "t"}), ("crash", ...),
+        ("landed", ...), ("mission", ...) and ("statustext", ...) events.
+    """
+
+    def __init__(self, *, home=None, scene=None, outs=DEFAULT_OUTS, speedup: float = 1.0,
+                 bind_host: str = "127.0.0.1", params=None, dt: float | None = None, yaw_mode: int = 0,
+                 body_radius: float = 0.1, sim=None, on_event: Callable | None = None) -> None:
+        from missionplan.geodesy import enu_to_geodetic, geodetic_to_enu
+
+        if sim is None:
+            import sitl as sim  # noqa: PLC0415 - the simulator package, loaded on use
+        self._sim = sim
+        self._enu_to_geodetic = enu_to_geodetic
+        self._geodetic_to_enu = geodetic_to_enu
+        if not speedup > 0:
+            raise ValueError(f"speedup: must be > 0 (got {speedup!r})")
+        self.speedup = float(speedup)
+        self.scene = scene
+        if scene is not None:
+            if scene.origin is None:
+                raise ValueError("scene has no origin: the vehicle needs one to report a position")
+            self.origin = (scene.origin.lat, scene.origin.lon, scene.origin.alt)
+            self.start = np.asarray(scene.start, float).copy()
+            lat, lon, alt = enu_to_geodetic(self.start[None, :], self.origin)
+            self.home = (float(lat[0]), float(lon[0]), float(alt[0]))
+            self.default_speed = float(scene.vehicle.max_speed)
+        else:
+            if home is None:
+                raise ValueError("give a home (lat, lon, alt) or a scene")
+            self.home = tuple(float(v) for v in home)
+            self.origin = self.home
+            self.start = np.zeros(3)
+            self.default_speed = 5.0
+        self.params = params if params is not None else sim.QuadrotorParams()
+        self.dt = dt
+        self.body_radius = float(body_radius)
+        self.on_event = on_event or (lambda kind, data: None)
+        self.px4_params = {"MIS_YAWMODE": (int(yaw_mode), _PARAM_INT32),
+                           "NAV_ACC_RAD": (2.0, _PARAM_REAL32)}
+
+        self.links = [_Link(parse_endpoint(u), bind_host) for u in outs]
+        self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=mavlink.MAV_COMP_ID_AUTOPILOT1)
+
+        self.mission: list = []            # stored items: tuples of _item_fields
+        self.mission_id = 0
+        self.current = 0                   # current item seq
+        self.upload: _Upload | None = None
+        self.last_upload: tuple | None = None   # (partner, count, id) to re-ACK a lost final ACK
+        self.armed = False
+        self.crashed = False
+        self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
+        self.flight = None
+        self.plan: _Plan | None = None
+        self.wp_offset = 0                 # waypoints of the plan before the flight's list
+        self.reached_seen = 0
+        self.reached_log: list = []        # (seq, sim t) in order
+        self.position = self.start.copy()
+        self.velocity = np.zeros(3)
+        self.attitude = np.zeros(3)        # roll, pitch (rad), yaw compass deg
+        self.yaw_deg = 0.0
+        self.landed_state = mavlink.MAV_LANDED_STATE_ON_GROUND
+        self.t = 0.0                       # simulated seconds since boot
+        self.flight_t0 = None              # sim time of take-off
+        self.t0_offset = 0.0               # sim time at which the current Flight began
+        self._wall0 = None
+        self._next = {}
+
+    # ------------------------------------------------------------------ I/O
+
+    def _send(self, msg, link: _Link | None = None) -> None:
+        data = msg.pack(self.mav)
+        for lk in ([link] if link is not None else self.links):
+            lk.send(data)
+
+    def statustext(self, severity: int, text: str) -> None:
+        """Broadcast a STATUSTEXT (50 characters at most) and log it."""
+        log.info("vehicle: %s", text)
+        self.on_event("statustext", {"severity": severity, "text": text, "t": self.t})
+        self._send(self.mav.statustext_encode(severity, text.encode()[:50]))
+
+    def close(self) -> None:
+        for lk in self.links:
+            lk.close()
+
+    # ------------------------------------------------------------------ main loop
+
+    def run(self, *, should_stop: Callable[[], bool] = lambda: False, tick: float = 0.01) -> None:
+        """Serve MAVLink and fly until ``should_stop()`` is true (or KeyboardInterrupt)."""
+        self._wall0 = time.monotonic()
+        try:
+            while not should_stop():
+                self.spin_once(tick)
+        finally:
+            self.close()
+
+    def spin_once(self, timeout: float = 0.01) -> None:
+        """One turn: wait up to ``timeout`` s for input, handle it, advance the simulation, send."""
+        if self._wall0 is None:
+            self._wall0 = time.monotonic()
+        ready, _, _ = select.select([lk.sock for lk in self.links], [], [], timeout)
+        for lk in self.links:
+            if lk.sock in ready:
+                for msg in lk.receive():
+                    try:
+                        self._handle(msg, lk)
+                    except Exception:  # a malformed message must not kill the vehicle
+                        log.exception("vehicle: cannot handle %s", msg.get_type())
+        now = time.monotonic()
+        self._advance((now - self._wall0) * self.speedup)
+        self._mission_timeouts(now)
+        self._telemetry(now)
+
+    # ------------------------------------------------------------------ simulation
+
+    def _advance(self, t_target: float) -> None:
+        flying = self.flight is not None and self.armed and not self.crashed and self._mode_is(PX4_SUB_AUTO_MISSION)
+        if not flying:
+            self.t = max(self.t, t_target)
+            self.velocity = np.zeros(3)
+            return
+        dt = self.flight.dt if hasattr(self.flight, "dt") else (self.dt or 0.01)
+        while self.flight.t + self.t0_offset + dt <= t_target and not self.crashed:
+            # Chunks of at most 0.25 s simulated: the crash check looks at each chunk's straight segment.
+            n = max(1, min(int((t_target - self.flight.t - self.t0_offset) / dt), int(0.25 / dt)))
+            before = np.asarray(self.flight.position, float).copy()
+            self.flight.step(n)
+            self._sync_state()
+            self._check_crash(before, self.position)
+            self._report_reached()
+            if self.flight.done:
+                if self._landing_done():
+                    self._finish()
+                else:  # no landing at the end: hover there, as PX4 loiters after its last item
+                    self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
+                    self.statustext(mavlink.MAV_SEVERITY_INFO, "mission finished: holding")
+                break
+        self.t = max(self.t, self.flight.t + self.t0_offset if self.flight is not None else t_target)
+
+    def _sync_state(self) -> None:
+        f = self.flight
+        self.position = np.asarray(f.position, float).copy()
+        self.velocity = np.asarray(f.velocity, float).copy()
+        self.attitude = np.asarray(f.attitude, float).copy()
+        self.yaw_deg = float(f.yaw_deg)
+        kind = self.plan.waypoints[min(self.wp_offset + int(f.current), len(self.plan.waypoints) - 1)].kind
+        self.landed_state = (mavlink.MAV_LANDED_STATE_TAKEOFF if kind == "takeoff" else
+                             mavlink.MAV_LANDED_STATE_LANDING if kind == "land" else mavlink.MAV_LANDED_STATE_IN_AIR)
+
+    def _landing_done(self) -> bool:
+        return self.plan is not None and bool(self.plan.waypoints) and self.plan.waypoints[-1].kind == "land"
+
+    def _check_crash(self, p0: np.ndarray, p1: np.ndarray) -> None:
+        if self.scene is None or not self.scene.obstacles:
+            return
+        from missionplan.polytope import segments_clearance_ok
+
+        ok = segments_clearance_ok(self.scene.obstacle_set, p0[None, :], p1[None, :], self.body_radius)
+        if bool(ok[0]):
+            return
+        hit = self._obstacle_near(p1)
+        self.crashed = True
+        self.armed = False
+        self.velocity = np.zeros(3)
+        self.landed_state = mavlink.MAV_LANDED_STATE_UNDEFINED
+        where = ", ".join(f"{v:.1f}" for v in p1)
+        self.on_event("crash", {"obstacle": hit, "position": p1.tolist(), "t": self.t})
+        self.statustext(mavlink.MAV_SEVERITY_CRITICAL, f"crash: hit {hit} at ({where})"[:50])
+        self.statustext(mavlink.MAV_SEVERITY_CRITICAL, "crash: vehicle disarmed")
+
+    def _obstacle_near(self, p: np.ndarray) -> str:
+        from missionplan.polytope import point_distance
+
+        d = [float(point_distance(p[None, :], o.polytope)[0]) for o in self.scene.obstacles]
+        return self.scene.obstacles[int(np.argmin(d))].name
+
+    def _report_reached(self) -> None:
+        reached = self.flight.reached
+        if len(reached) < self.reached_seen:  # the simulator restarted its list
+            self.reached_seen = 0
+        for idx, t in reached[self.reached_seen:]:
+            k = self.wp_offset + int(idx)
+            if k >= len(self.plan.wp_seq):
+                continue
+            for seq in [self.plan.wp_seq[k], *self.plan.after.get(k, [])]:
+                self._item_reached(seq)
+        self.reached_seen = len(reached)
+
+    def _item_reached(self, seq: int) -> None:
+        self.reached_log.append((seq, self.t))
+        self.on_event("reached", {"seq": seq, "t": self.t})
+        self._send(self.mav.mission_item_reached_encode(seq))
+        self.current = min(seq + 1, max(len(self.mission) - 1, 0))
+        self._send_mission_current()
+
+    def _finish(self) -> None:
+        flight_time = self.t - (self.flight_t0 or 0.0)
+        self.armed = False
+        self.landed_state = mavlink.MAV_LANDED_STATE_ON_GROUND
+        self.velocity = np.zeros(3)
+        self.flight = None
+        self.on_event("landed", {"t": self.t, "flight_time": flight_time, "position": self.position.tolist()})
+        self.statustext(mavlink.MAV_SEVERITY_INFO, f"mission finished: flight time {flight_time:.2f} s")
+        self.statustext(mavlink.MAV_SEVERITY_INFO, "landed, disarmed")
+
+    # ------------------------------------------------------------------ mission -> waypoints
+
+    def _build_plan(self, items: list) -> _Plan:
+        """Interpret stored items with the project's reader (`waypoints_from_items`)."""
+        from missionplan.export.items import MavItem
+        from missionplan.export.read import waypoints_from_items
+
+        mav_items = []
+        for fr, cmd, ac, p1, p2, p3, p4, x, y, z in items:
+            if fr in _POSITIONAL_FRAMES:
+                mav_items.append(MavItem(cmd, fr, (p1, p2, p3, p4), x * 1e-7, y * 1e-7, z, bool(ac)))
+            else:
+                mav_items.append(MavItem(cmd, fr, (p1, p2, p3, p4), float(x), float(y), z, bool(ac)))
+        fp = waypoints_from_items(mav_items, self.home, self.origin)
+        follow_yaw = int(self.px4_params["MIS_YAWMODE"][0]) == 0
+        default_acc = float(self.px4_params["NAV_ACC_RAD"][0])
+        W = self._sim.Waypoint
+        wps, seqs = [], []
+        prev = self.position.copy()
+        prev_yaw = self.yaw_deg
+
+        def heading(a, b, fallback):
+            d = np.asarray(b, float) - np.asarray(a, float)
+            if math.hypot(d[0], d[1]) < 1e-6:
+                return fallback
+            return math.degrees(math.atan2(d[0], d[1])) % 360.0
+
+        nav_seq = [k for k, it in enumerate(mav_items) if it.command in (16, 21, 22)]
+        takeoff_seq = next((k for k in nav_seq if mav_items[k].command == 22), None)
+        land_seq = next((k for k in nav_seq if mav_items[k].command == 21), None)
+        if fp.takeoff is not None:
+            yaw = fp.takeoff_yaw if follow_yaw and math.isfinite(fp.takeoff_yaw) else prev_yaw
+            top = np.array([prev[0], prev[1], fp.takeoff[2]])
+            wps.append(W(kind="takeoff", position=top, yaw_deg=yaw, stop=False, hold=0.0, acceptance=default_acc))
+            seqs.append(takeoff_seq)
+            prev, prev_yaw = top, yaw
+        for i, p in enumerate(fp.positions):
+            nxt = heading(prev, p, prev_yaw)
+            yaw = float(fp.yaw[i]) if follow_yaw and math.isfinite(fp.yaw[i]) else nxt
+            acc = float(fp.acceptance[i]) if math.isfinite(fp.acceptance[i]) else default_acc
+            hold = float(fp.hold[i])
+            wps.append(W(kind="waypoint", position=np.asarray(p, float), yaw_deg=yaw, stop=hold > 0,
+                         hold=hold, acceptance=acc))
+            seqs.append(int(fp.item_index[i]))
+            prev, prev_yaw = p, yaw
+        if fp.land is not None:
+            yaw = fp.land_yaw if follow_yaw and math.isfinite(fp.land_yaw) else prev_yaw
+            wps.append(W(kind="land", position=np.asarray(fp.land, float), yaw_deg=yaw, stop=True, hold=0.0,
+                         acceptance=default_acc))
+            seqs.append(land_seq)
+        # Items that are not flown (actions, unknown commands) run right after the waypoint before them.
+        order = sorted(range(len(seqs)), key=lambda k: seqs[k])
+        flown = set(seqs)
+        after: dict = {}
+        leading = []
+        for k in range(len(mav_items)):
+            if k in flown:
+                continue
+            before = [j for j in order if seqs[j] < k]
+            if before:
+                after.setdefault(before[-1], []).append(k)
+            else:
+                leading.append(k)
+        return _Plan(wps, seqs, after, leading, fp.speed)
+
+    def _start_flight(self, seq: int) -> bool:
+        """Begin (or continue) flying the stored mission from item ``seq``."""
+        if not self.mission:
+            self.statustext(mavlink.MAV_SEVERITY_WARNING, "mission start refused: no mission")
+            return False
+        try:
+            plan = self._build_plan(self.mission)
+        except Exception as exc:  # a mission this vehicle cannot fly
+            self.statustext(mavlink.MAV_SEVERITY_ERROR, f"mission refused: {exc}"[:50])
+            return False
+        if not plan.waypoints:
+            self.statustext(mavlink.MAV_SEVERITY_WARNING, "mission start refused: nothing to fly")
+            return False
+        k = next((j for j, s in enumerate(plan.wp_seq) if s >= seq), len(plan.wp_seq) - 1)
+        self.plan = plan
+        for s in plan.leading:
+            if s >= seq:
+                self._item_reached(s)
+        speed = plan.speed if plan.speed is not None else self.default_speed
+        if self.flight is None:
+            kwargs = {} if self.dt is None else {"dt": self.dt}
+            self.flight = self._sim.Flight(self.params, self.position.copy(), plan.waypoints[k:], speed, **kwargs)
+            self.t0_offset = self.t
+            self.wp_offset = k
+            self.reached_seen = len(self.flight.reached)
+            if self.flight_t0 is None or self.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND:
+                self.flight_t0 = self.t
+        else:
+            self.flight.replace_waypoints(plan.waypoints, k)
+            self.wp_offset = 0
+            self.reached_seen = len(self.flight.reached)
+        self.current = plan.wp_seq[k]
+        self._send_mission_current()
+        self.on_event("mission", {"start_seq": self.current, "t": self.t, "items": len(self.mission)})
+        return True
+
+    # ------------------------------------------------------------------ message handling
+
+    def _mode_is(self, sub: int) -> bool:
+        return self.mode == px4_custom_mode(PX4_MAIN_AUTO, sub)
+
+    def _handle(self, msg, link: _Link) -> None:
+        kind = msg.get_type()
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        target = getattr(msg, "target_system", None)
+        if target not in (None, 0, self.mav.srcSystem):
+            return
+        handler = getattr(self, f"_on_{kind.lower()}", None)
+        if handler is not None:
+            handler(msg, src, link)
+
+    # -- mission protocol: upload (the ground station sends, we request)
+
+    def _on_mission_count(self, msg, src, link) -> None:
+        mtype = getattr(msg, "mission_type", 0)
+        if mtype != mavlink.MAV_MISSION_TYPE_MISSION:
+            result = mavlink.MAV_MISSION_ACCEPTED if msg.count == 0 else mavlink.MAV_MISSION_UNSUPPORTED
+            self._send(self.mav.mission_ack_encode(src[0], src[1], result, mtype), link)
+            return
+        up = self.upload
+        if up is not None and up.partner != src:
+            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_DENIED, mtype), link)
+            return
+        if up is not None and up.count == msg.count and up.items:
+            return  # a duplicate of the COUNT that began this transfer
+        if msg.count == 0:
+            self.upload = None
+            self._replace_mission([], src, link)
+            return
+        self.upload = _Upload(src, link, int(msg.count), mtype)
+        self._request_next(time.monotonic())
+
+    def _request_next(self, now: float) -> None:
+        up = self.upload
+        up.last_request = now
+        self._send(self.mav.mission_request_int_encode(up.partner[0], up.partner[1], len(up.items),
+                                                       up.mission_type), up.link)
+
+    def _on_mission_item_int(self, msg, src, link) -> None:
+        up = self.upload
+        if up is None or up.partner != src:
+            last = self.last_upload
+            if last is not None and last[0] == src and msg.seq == last[1] - 1:
+                # Our final ACK was lost and the sender repeats its last item: acknowledge again.
+                self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, 0), link)
+            return
+        if getattr(msg, "mission_type", 0) != up.mission_type:
+            return
+        if msg.seq != len(up.items):
+            if msg.seq > len(up.items):
+                self._request_next(time.monotonic())  # out of sequence: ask again for the one expected
+            return  # an older duplicate
+        up.items.append(_item_fields(msg))
+        up.retries = 0
+        if len(up.items) < up.count:
+            self._request_next(time.monotonic())
+            return
+        self.upload = None
+        self._replace_mission(up.items, src, link)
+
+    def _on_mission_item(self, msg, src, link) -> None:
+        # Deprecated float MISSION_ITEM: refuse, so the sender switches to the INT protocol.
+        if self.upload is not None and self.upload.partner == src:
+            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_UNSUPPORTED, 0), link)
+            self.upload = None
+
+    def _replace_mission(self, items: list, src, link) -> None:
+        was_flying = self.flight is not None
+        old_current = self.current
+        self.mission = list(items)
+        self.mission_id = _mission_id(self.mission)
+        self.last_upload = (src, len(items), self.mission_id)
+        self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, 0), link)
+        self.statustext(mavlink.MAV_SEVERITY_INFO, f"mission accepted: {len(items)} items")
+        if not items:
+            self.current = 0
+            if was_flying:  # nothing left to fly: hold where we are
+                self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
+        elif was_flying:
+            # PX4 keeps flying the new mission from the same item number when it exists.
+            self._start_flight(min(old_current, len(items) - 1))
+        else:
+            self.current = 0
+        self._send_mission_current()
+
+    def _mission_timeouts(self, now: float) -> None:
+        up = self.upload
+        if up is None or now - up.last_request < MISSION_ITEM_TIMEOUT_S:
+            return
+        if up.retries >= MISSION_RETRIES:
+            self._send(self.mav.mission_ack_encode(up.partner[0], up.partner[1],
+                                                   mavlink.MAV_MISSION_OPERATION_CANCELLED, up.mission_type), up.link)
+            self.statustext(mavlink.MAV_SEVERITY_WARNING, "mission upload timed out: old mission kept")
+            self.upload = None
+            return
+        up.retries += 1
+        self._request_next(now)
+
+    # -- mission protocol: download (the ground station requests, we send)
+
+    def _on_mission_request_list(self, msg, src, link) -> None:
+        mtype = getattr(msg, "mission_type", 0)
+        count = len(self.mission) if mtype == mavlink.MAV_MISSION_TYPE_MISSION else 0
+        self._send(self.mav.mission_count_encode(src[0], src[1], count, mtype), link)
+
+    def _on_mission_request_int(self, msg, src, link) -> None:
+        mtype = getattr(msg, "mission_type", 0)
+        if mtype != mavlink.MAV_MISSION_TYPE_MISSION or not 0 <= msg.seq < len(self.mission):
+            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_INVALID_SEQUENCE, mtype), link)
+            return
+        fr, cmd, ac, p1, p2, p3, p4, x, y, z = self.mission[msg.seq]
+        self._send(self.mav.mission_item_int_encode(src[0], src[1], msg.seq, fr, cmd, int(msg.seq == self.current),
+                                                    ac, p1, p2, p3, p4, x, y, z, mtype), link)
+
+    _on_mission_request = _on_mission_request_int  # deprecated request: answer with the INT item
+
+    def _on_mission_ack(self, msg, src, link) -> None:
+        pass  # the end of a download: nothing to do
+
+    def _on_mission_clear_all(self, msg, src, link) -> None:
+        mtype = getattr(msg, "mission_type", 0)
+        if mtype in (mavlink.MAV_MISSION_TYPE_MISSION, mavlink.MAV_MISSION_TYPE_ALL):
+            if self.upload is not None and self.upload.partner != src:
+                self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_DENIED, mtype), link)
+                return
+            self.upload = None
+            self._replace_mission([], src, link)
+            return
+        self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, mtype), link)
+
+    def _on_mission_set_current(self, msg, src, link) -> None:
+        self._set_current(int(msg.seq))
+
+    def _set_current(self, seq: int) -> bool:
+        if not 0 <= seq < len(self.mission):
+            self.statustext(mavlink.MAV_SEVERITY_WARNING, f"set current refused: no item {seq}")
+            return False
+        if self.flight is not None:
+            return self._start_flight(seq)
+        self.current = seq
+        self._send_mission_current()
+        return True
+
+    def _send_mission_current(self) -> None:
+        total = len(self.mission)
+        state = (mavlink.MISSION_STATE_NO_MISSION if not total else
+                 mavlink.MISSION_STATE_ACTIVE if self.flight is not None and self.armed else
+                 mavlink.MISSION_STATE_NOT_STARTED)
+        self._send(self.mav.mission_current_encode(self.current, total, state, 0))
+
+    # -- commands
+
+    def _on_command_long(self, msg, src, link) -> None:
+        result = self._command(int(msg.command), [msg.param1, msg.param2, msg.param3, msg.param4,
+                                                  msg.param5, msg.param6, msg.param7], link)
+        self._send(self.mav.command_ack_encode(msg.command, result, 0, 0, src[0], src[1]), link)
+
+    def _on_command_int(self, msg, src, link) -> None:
+        result = self._command(int(msg.command), [msg.param1, msg.param2, msg.param3, msg.param4,
+                                                  msg.x, msg.y, msg.z], link)
+        self._send(self.mav.command_ack_encode(msg.command, result, 0, 0, src[0], src[1]), link)
+
+    def _command(self, cmd: int, p: list, link: _Link) -> int:
+        A = mavlink
+        if cmd == A.MAV_CMD_COMPONENT_ARM_DISARM:
+            return self._arm(p[0] >= 0.5, force=abs(p[1] - 21196) < 0.5)
+        if cmd == A.MAV_CMD_DO_SET_MODE:
+            return self._set_mode(int(p[0]), int(p[1]), int(p[2]))
+        if cmd == A.MAV_CMD_MISSION_START:
+            if not self.mission:
+                return A.MAV_RESULT_DENIED
+            self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_MISSION)
+            first = int(p[0]) if 0 < p[0] < len(self.mission) else 0
+            if self.armed:
+                return A.MAV_RESULT_ACCEPTED if self._start_flight(first) else A.MAV_RESULT_FAILED
+            self.current = first
+            return A.MAV_RESULT_ACCEPTED
+        if cmd == A.MAV_CMD_DO_SET_MISSION_CURRENT:
+            return A.MAV_RESULT_ACCEPTED if self._set_current(int(p[0])) else A.MAV_RESULT_DENIED
+        if cmd == A.MAV_CMD_REQUEST_MESSAGE:
+            return A.MAV_RESULT_ACCEPTED if self._send_requested(int(p[0]), link) else A.MAV_RESULT_UNSUPPORTED
+        if cmd == A.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            self._send_requested(A.MAVLINK_MSG_ID_AUTOPILOT_VERSION, link)
+            return A.MAV_RESULT_ACCEPTED
+        if cmd == A.MAV_CMD_SET_MESSAGE_INTERVAL:
+            return A.MAV_RESULT_ACCEPTED  # streams have fixed rates here; accepted as PX4 does
+        return A.MAV_RESULT_UNSUPPORTED
+
+    def _arm(self, arm: bool, force: bool) -> int:
+        A = mavlink
+        if arm:
+            if self.crashed:
+                self.statustext(A.MAV_SEVERITY_CRITICAL, "arming refused: vehicle crashed")
+                return A.MAV_RESULT_DENIED
+            if self.armed:
+                return A.MAV_RESULT_ACCEPTED
+            self.armed = True
+            self.on_event("armed", {"t": self.t})
+            self.statustext(A.MAV_SEVERITY_INFO, "armed")
+            if self._mode_is(PX4_SUB_AUTO_MISSION) and self.mission:
+                self._start_flight(self.current)
+            return A.MAV_RESULT_ACCEPTED
+        in_air = self.flight is not None and self.landed_state != A.MAV_LANDED_STATE_ON_GROUND
+        if in_air and not force:
+            self.statustext(A.MAV_SEVERITY_WARNING, "disarming refused: in air")
+            return A.MAV_RESULT_DENIED
+        self.armed = False
+        self.flight = None
+        self.statustext(A.MAV_SEVERITY_INFO, "disarmed")
+        return A.MAV_RESULT_ACCEPTED
+
+    def _set_mode(self, base: int, main: int, sub: int) -> int:
+        A = mavlink
+        if not base & A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED or main != PX4_MAIN_AUTO:
+            return A.MAV_RESULT_UNSUPPORTED
+        if sub == PX4_SUB_AUTO_MISSION:
+            if not self.mission:
+                self.statustext(A.MAV_SEVERITY_WARNING, "mission mode refused: no mission")
+                return A.MAV_RESULT_DENIED
+            self.mode = px4_custom_mode(main, sub)
+            if self.armed:
+                return A.MAV_RESULT_ACCEPTED if self._start_flight(self.current) else A.MAV_RESULT_FAILED
+            return A.MAV_RESULT_ACCEPTED
+        if sub == PX4_SUB_AUTO_LOITER:
+            # Hold: the simulation pauses where it is (a hover), and resumes in MISSION mode.
+            self.mode = px4_custom_mode(main, sub)
+            return A.MAV_RESULT_ACCEPTED
+        return A.MAV_RESULT_UNSUPPORTED
+
+    def _send_requested(self, msg_id: int, link: _Link) -> bool:
+        A = mavlink
+        now = time.monotonic()
+        if msg_id == A.MAVLINK_MSG_ID_HOME_POSITION:
+            self._send_home(link)
+        elif msg_id == A.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            caps = (A.MAV_PROTOCOL_CAPABILITY_MISSION_INT | A.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                    | A.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE | A.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+            self._send(self.mav.autopilot_version_encode(caps, 0x010E0000, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
+                                                         0, 0, 0x5349544C), link)
+        elif msg_id in (A.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, A.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+                        A.MAVLINK_MSG_ID_SYS_STATUS, A.MAVLINK_MSG_ID_ATTITUDE, A.MAVLINK_MSG_ID_MISSION_CURRENT):
+            self._next.clear()
+            self._telemetry(now)
+        else:
+            return False
+        return True
+
+    # -- parameters
+
+    def _param_value(self, name: str, link: _Link | None) -> None:
+        names = sorted(self.px4_params)
+        value, ptype = self.px4_params[name]
+        wire = struct.unpack("<f", struct.pack("<i", int(value)))[0] if ptype == _PARAM_INT32 else float(value)
+        self._send(self.mav.param_value_encode(name.encode(), wire, ptype, len(names), names.index(name)), link)
+
+    def _on_param_request_read(self, msg, src, link) -> None:
+        names = sorted(self.px4_params)
+        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode(errors="replace")
+        name = name.rstrip("\x00")
+        if msg.param_index >= 0:
+            if msg.param_index < len(names):
+                self._param_value(names[msg.param_index], link)
+            return
+        if name in self.px4_params:
+            self._param_value(name, link)
+
+    def _on_param_request_list(self, msg, src, link) -> None:
+        for name in sorted(self.px4_params):
+            self._param_value(name, link)
+
+    def _on_param_set(self, msg, src, link) -> None:
+        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode(errors="replace")
+        name = name.rstrip("\x00")
+        if name not in self.px4_params:
+            return  # unknown parameters get no answer, as PX4 does
+        _, ptype = self.px4_params[name]
+        if ptype == _PARAM_INT32:
+            value = struct.unpack("<i", struct.pack("<f", msg.param_value))[0]
+        else:
+            value = float(msg.param_value)
+        self.px4_params[name] = (value, ptype)
+        self._param_value(name, None)  # broadcast, so every ground station sees the change
+
+    # ------------------------------------------------------------------ telemetry
+
+    def _due(self, key: str, now: float, period: float) -> bool:
+        if now >= self._next.get(key, 0.0):
+            self._next[key] = now + period
+            return True
+        return False
+
+    def _send_home(self, link: _Link | None = None) -> None:
+        lat, lon, alt = self.home
+        s = self.start  # home in the local frame (ENU here, NED on the wire)
+        self._send(self.mav.home_position_encode(int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
+                                                 float(s[1]), float(s[0]), float(-s[2]), [1.0, 0.0, 0.0, 0.0],
+                                                 0.0, 0.0, 0.0), link)
+
+    def _telemetry(self, now: float) -> None:
+        A = mavlink
+        tb = int(self.t * 1000) & 0xFFFFFFFF
+        if self._due("heartbeat", now, 1.0):
+            base = A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | A.MAV_MODE_FLAG_STABILIZE_ENABLED \
+                | A.MAV_MODE_FLAG_GUIDED_ENABLED | A.MAV_MODE_FLAG_AUTO_ENABLED
+            if self.armed:
+                base |= A.MAV_MODE_FLAG_SAFETY_ARMED
+            status = (A.MAV_STATE_EMERGENCY if self.crashed else A.MAV_STATE_ACTIVE if self.armed
+                      else A.MAV_STATE_STANDBY)
+            self._send(self.mav.heartbeat_encode(A.MAV_TYPE_QUADROTOR, A.MAV_AUTOPILOT_PX4, base, self.mode, status))
+        if self._due("position", now, 0.1):
+            lat, lon, alt = self._enu_to_geodetic(self.position[None, :], self.origin)
+            v = self.velocity
+            self._send(self.mav.global_position_int_encode(
+                tb, int(round(lat[0] * 1e7)), int(round(lon[0] * 1e7)), int(round(alt[0] * 1000)),
+                int(round((self.position[2] - self.start[2]) * 1000)),
+                int(round(v[1] * 100)), int(round(v[0] * 100)), int(round(-v[2] * 100)),
+                int(round(self.yaw_deg * 100)) % 36000))
+            yaw = math.radians(((self.yaw_deg + 180.0) % 360.0) - 180.0)
+            self._send(self.mav.attitude_encode(tb, float(self.attitude[0]), float(self.attitude[1]), yaw, 0, 0, 0))
+        if self._due("status", now, 0.5):
+            sensors = (A.MAV_SYS_STATUS_SENSOR_3D_GYRO | A.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                       | A.MAV_SYS_STATUS_SENSOR_3D_MAG | A.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+                       | A.MAV_SYS_STATUS_SENSOR_GPS)
+            self._send(self.mav.sys_status_encode(sensors, sensors, sensors, 100, 16800, 100, 100,
+                                                  0, 0, 0, 0, 0, 0))
+            self._send(self.mav.extended_sys_state_encode(A.MAV_VTOL_STATE_UNDEFINED, self.landed_state))
+            self._send_mission_current()
+        if self._due("home", now, 2.0):
+            self._send_home()
+
