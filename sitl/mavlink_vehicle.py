@@ -361,7 +361,7 @@ class MavlinkVehicle:
             self.t = max(self.t, t_target)
             self.velocity = np.zeros(3)
             return
-        dt = self.flight.dt if hasattr(self.flight, "dt") else (self.dt or 0.01)
+        dt = float(self.flight.params.dt) if hasattr(self.flight.params, "dt") else float(self.flight.dt)
         while self.flight.t + self.t0_offset + dt <= t_target and not self.crashed:
             # Chunks of at most 0.25 s simulated: the crash check looks at each chunk's straight segment.
             n = max(1, min(int((t_target - self.flight.t - self.t0_offset) / dt), int(0.25 / dt)))
@@ -539,6 +539,8 @@ class MavlinkVehicle:
                 self.flight_t0 = self.t
         else:
             self.flight.replace_waypoints(plan.waypoints, k)
+            if hasattr(self.flight, "set_speed"):
+                self.flight.set_speed(speed)
             self.wp_offset = 0
             self.reached_seen = len(self.flight.reached)
         self.current = plan.wp_seq[k]
@@ -868,7 +870,8 @@ class MavlinkVehicle:
                 int(round(v[1] * 100)), int(round(v[0] * 100)), int(round(-v[2] * 100)),
                 int(round(self.yaw_deg * 100)) % 36000))
             yaw = math.radians(((self.yaw_deg + 180.0) % 360.0) - 180.0)
-            self._send(self.mav.attitude_encode(tb, float(self.attitude[0]), float(self.attitude[1]), yaw, 0, 0, 0))
+            # The simulator reports FLU body angles; MAVLink wants FRD (same roll, pitch negated).
+            self._send(self.mav.attitude_encode(tb, float(self.attitude[0]), -float(self.attitude[1]), yaw, 0, 0, 0))
         if self._due("status", now, 0.5):
             sensors = (A.MAV_SYS_STATUS_SENSOR_3D_GYRO | A.MAV_SYS_STATUS_SENSOR_3D_ACCEL
                        | A.MAV_SYS_STATUS_SENSOR_3D_MAG | A.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE

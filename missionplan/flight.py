@@ -1,0 +1,183 @@
+"""Between missionplan and the simulator: Missions and mission files to ``sitl`` waypoints.
+
+``sitl`` knows nothing about planning; this module turns what missionplan
+produces (a :class:`~missionplan.mission.Mission`, or a mission file read
+back by :mod:`missionplan.export.read`) into :class:`sitl.Waypoint` lists,
+measures clearance with the exact polytope distances of
+:mod:`missionplan.polytope`, and holds the planner's cheap time model
+(:func:`trapezoid_time`) and simulated edge weights (:func:`simulated_leg_times`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import MissionFileError, SafetyError
+from .polytope import ObstacleSet, point_distance
+
+__all__ = [
+    "SAFETY_FRACTION",
+    "mission_waypoints",
+    "flightplan_waypoints",
+    "obstacle_distance",
+    "fly_mission",
+    "check_clearance",
+    "trapezoid_time",
+    "simulated_leg_times",
+]
+
+#: A flown trajectory nearer an obstacle than this fraction of the scene's
+#: ``clearance`` fails ``missionplan fly`` (the planned legs keep the full
+#: clearance; corner cutting inside r-bar and overshoot eat into it).
+SAFETY_FRACTION = 0.5
+
+#: A mission-file waypoint this near (metres) an inspection point of the
+#: scene is taken as a stop there.
+STOP_MATCH = 0.01
+
+
+def mission_waypoints(mission) -> list:
+    """The simulator's waypoints for ``mission``: take-off, its waypoints, landing.
+
+    The take-off is a stop at ``mission.takeoff_point`` (the vertical climb
+    ends before any horizontal motion, so the climb column stays the one the
+    planner checked), facing the first waypoint's yaw; the landing flies
+    level to above ``start`` (the last waypoint already is) and descends.
+    """
+    import sitl
+
+    n = len(mission)
+    yaw = np.asarray(mission.yaw, float)
+    acc = np.asarray(mission.acceptance, float)
+    first_acc = float(acc[0]) if n else 0.3
+    out = [sitl.Waypoint("takeoff", mission.takeoff_point, yaw_deg=float(yaw[0]) if n else math.nan,
+                         stop=True, acceptance=first_acc)]
+    for i in range(n):
+        out.append(sitl.Waypoint("waypoint", mission.positions[i], yaw_deg=float(yaw[i]),
+                                 stop=bool(mission.stop[i]), hold=float(mission.hold[i]) if mission.stop[i] else 0.0,
+                                 acceptance=float(acc[i])))
+    out.append(sitl.Waypoint("land", mission.start, acceptance=first_acc))
+    return out
+
+
+def flightplan_waypoints(fp, scene=None, acceptance: float = 0.3):
+    """``(start, waypoints, speed)`` of a mission file read by :func:`missionplan.export.read.load_flight_plan`.
+
+    A file does not say which waypoints are stops. A waypoint is a stop when
+    it holds (param1 > 0) or, given the ``scene``, when it lies within
+    :data:`STOP_MATCH` of one of its inspection points. Waypoints without an
+    acceptance radius take the scene's ``acceptance_radius`` (else
+    ``acceptance``).
+
+    Raises
+    ------
+    MissionFileError
+        No waypoints, or no speed anywhere (neither DO_CHANGE_SPEED nor a scene).
+    """
+    import sitl
+
+    if len(fp.positions) == 0:
+        raise MissionFileError("mission file: no NAV_WAYPOINT items to fly")
+    default_acc = scene.vehicle.acceptance_radius if scene is not None else acceptance
+    speed = fp.speed if fp.speed is not None else (scene.vehicle.max_speed if scene is not None else None)
+    if speed is None:
+        raise MissionFileError("mission file: no DO_CHANGE_SPEED item; give --scene for the vehicle's max_speed")
+    stop = np.asarray(fp.hold, float) > 0
+    if scene is not None and len(scene.points):
+        d = np.linalg.norm(fp.positions[:, None, :] - np.asarray(scene.points)[None, :, :], axis=2).min(axis=1)
+        stop |= d <= STOP_MATCH
+    start = np.asarray(fp.start, float)
+    wps = []
+    if fp.takeoff is not None:
+        top = np.array([start[0], start[1], fp.takeoff[2]])
+        wps.append(sitl.Waypoint("takeoff", top, yaw_deg=fp.takeoff_yaw, stop=True, acceptance=default_acc))
+    for i, pos in enumerate(fp.positions):
+        acc = fp.acceptance[i] if math.isfinite(fp.acceptance[i]) else default_acc
+        wps.append(sitl.Waypoint("waypoint", pos, yaw_deg=float(fp.yaw[i]), stop=bool(stop[i]),
+                                 hold=float(fp.hold[i]) if stop[i] else 0.0, acceptance=float(acc)))
+    if fp.land is not None:
+        wps.append(sitl.Waypoint("land", fp.land, acceptance=default_acc))
+    return start, wps, float(speed)
+
+
+def obstacle_distance(obstacles: ObstacleSet):
+    """A ``distance(points (m, 3)) -> (m,)`` callable: metres to the nearest obstacle (0 inside).
+
+    Exact (:func:`missionplan.polytope.point_distance`), with bounding boxes
+    skipping polytopes that cannot be nearer than the best found so far.
+    """
+
+    def distance(points) -> np.ndarray:
+        x = np.atleast_2d(np.asarray(points, float))
+        best = np.full(len(x), np.inf)
+        if not len(obstacles):
+            return best
+        # lower bound of each point's distance to each box, nearest boxes first
+        gap = np.maximum(obstacles.lower[None, :, :] - x[:, None, :], 0) + np.maximum(
+            x[:, None, :] - obstacles.upper[None, :, :], 0)
+        lower = np.linalg.norm(gap, axis=2)  # (m, o)
+        for j in np.argsort(lower.min(axis=0), kind="stable"):
+            need = np.flatnonzero(lower[:, j] < best)
+            if len(need):
+                best[need] = np.minimum(best[need], point_distance(x[need], obstacles.polytopes[j]))
+        return best
+
+    return distance
+
+
+def fly_mission(mission, *, params=None, obstacles: ObstacleSet | None = None, progress=None, **kw):
+    """Fly ``mission`` in the simulator; see :func:`sitl.fly` (``kw`` goes there).
+
+    Returns
+    -------
+    sitl.FlightResult
+        With the smallest clearance to ``obstacles`` when given.
+    """
+    import sitl
+
+    params = params or sitl.QuadrotorParams()
+    wps = mission_waypoints(mission)
+    dist = obstacle_distance(obstacles) if obstacles is not None else None
+    return sitl.fly(params, mission.start, wps, float(mission.speed), obstacles=dist, progress=progress, **kw)
+
+
+def check_clearance(result, clearance: float, fraction: float = SAFETY_FRACTION) -> None:
+    """Raise :class:`SafetyError` when the flown trajectory came nearer than ``fraction * clearance``."""
+    if result.min_clearance is None:
+        return
+    limit = fraction * clearance
+    if result.min_clearance < limit:
+        x, y, z = (float(v) for v in result.clearance_at)
+        raise SafetyError(
+            f"flown trajectory comes {result.min_clearance:.3f} m from an obstacle at t = "
+            f"{result.clearance_time:.2f} s, position ({x:.2f}, {y:.2f}, {z:.2f}); limit is "
+            f"{fraction:g} x clearance = {limit:.3f} m (lower acceptance_radius or raise clearance)")
+
+
+def trapezoid_time(lengths, speed: float, accel: float, hold=0.0) -> np.ndarray:
+    """Seconds to fly legs of ``lengths`` metres from rest to rest (``cost: time``).
+
+    A trapezoidal speed profile: accelerate at ``accel`` (m/s^2) to
+    ``speed`` (m/s), cruise, brake to a stop; a triangle when the leg is too
+    short to reach ``speed``. ``hold`` seconds are added to each leg.
+
+    Examples
+    --------
+    >>> trapezoid_time([11.0, 0.5], speed=1.1, accel=0.5).round(3).tolist()
+    [12.2, 2.0]
+    """
+    L = np.asarray(lengths, float)
+    if not (speed > 0 and accel > 0):
+        raise ValueError(f"speed and accel must be positive (got {speed!r}, {accel!r})")
+    ramp = speed * speed / accel  # metres spent accelerating plus braking
+    t = np.where(L >= ramp, L / speed + speed / accel, 2.0 * np.sqrt(np.maximum(L, 0.0) / accel))
+    return t + hold
+
+
+def simulated_leg_times(legs, speed: float, acceptance: float, params=None) -> np.ndarray:
+    """Simulated seconds of each polyline leg (``cost: simulated``): see :func:`sitl.leg_times`."""
+    import sitl
+
+    return sitl.leg_times(params or sitl.QuadrotorParams(), legs, speed, True, acceptance=acceptance)
