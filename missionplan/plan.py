@@ -1,35 +1,79 @@
-"""``plan(scene)``: Algorithm 1 of the paper, or its flat variant.
+"""``plan(scene)``: the paper's Algorithm 1, or its flat variant.
 
-(Being written by the lead; the dataclass below is the contract.)
+Hierarchical (Sections 3.2-3.3)::
+
+    zones = partition(scene)                           # eqs. 5-7
+    for each zone:                                     # step 2
+        roadmap  = zone roadmap over its points        # eqs. 8-12
+        legs     = smoothed shortest paths between its points
+        order    = hamiltonian_path(leg lengths)       # eq. 14 (dummy node)
+    global roadmap over depot + entry/exit points      # eqs. 15-17
+    tour = closed_tour(global legs, forced entry-exit) # eq. 18
+    path = zone paths inserted into the tour, then tightened
+
+Flat: one roadmap over the depot and every point (the zones' samples and
+the global samples together), one closed tour.
+
+Every random draw comes from one ``SeedSequence(planner.seed)`` spawned
+into one child per zone and one for the global roadmap, in a fixed order:
+the same scene and seed give the same plan, bit for bit.
 """
 
 from __future__ import annotations
 
+import logging
+import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
-__all__ = ["Plan", "Zone", "RoadmapView", "plan"]
+from .errors import UnreachableError
+from .paths import chain, polyline_length, shortest_path_closure, smooth_chains, tighten
+from .roadmap import Roadmap, build_roadmap, sample_free_points
+from .tour import closed_tour, hamiltonian_path, integer_weights, lkh
+from .zones import Zone, partition, region_padding
 
+__all__ = ["Plan", "Zone", "RoadmapView", "Legs", "plan", "euclidean_tour_length", "scene_region", "DENSIFY_ROUNDS"]
 
-@dataclass(frozen=True, eq=False)
-class Zone:
-    """A zone: obstacle indices and inspection point indices into the Scene."""
+log = logging.getLogger("missionplan")
 
-    label: str
-    obstacles: np.ndarray  # (o,) int
-    points: np.ndarray  # (k,) int
-    lower: np.ndarray  # (3,) region box
-    upper: np.ndarray  # (3,)
+#: How many times a disconnected roadmap gets more samples before giving up.
+DENSIFY_ROUNDS = 3
+
+Observer = Callable[[str], None]
 
 
 @dataclass(frozen=True, eq=False)
 class RoadmapView:
-    """A roadmap for display: node coordinates and edges (index pairs)."""
+    """A roadmap for display and reports: node coordinates and edges."""
 
-    label: str  # zone label, or "global" / "flat"
-    nodes: np.ndarray  # (n, 3) metres, local ENU
-    edges: np.ndarray  # (m, 2) int
+    label: str
+    nodes: np.ndarray
+    edges: np.ndarray
+    n_terminals: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class Legs:
+    """Smoothed shortest legs between the terminals of one roadmap.
+
+    Attributes
+    ----------
+    length : (t, t)
+        Metres along each smoothed leg (0 on the diagonal).
+    polylines : dict
+        ``(a, b) -> (k, 3)`` for ``a < b``; reverse it for ``b -> a``.
+    """
+
+    length: np.ndarray
+    polylines: dict
+
+    def leg(self, a: int, b: int) -> np.ndarray:
+        """The polyline from terminal ``a`` to terminal ``b``."""
+        if a == b:
+            return self.polylines.get((a, a), np.zeros((0, 3)))
+        return self.polylines[(a, b)] if a < b else self.polylines[(b, a)][::-1]
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,18 +87,22 @@ class Plan:
     order : (k,) int
         Inspection point indices in visiting order.
     path : (w, 3)
-        The flown polyline from ``scene.depot`` through every inspection point
-        back to ``scene.depot`` (smoothed legs).
+        The flown polyline from ``scene.depot`` through every inspection
+        point back to ``scene.depot``; metres, local ENU.
     path_point : (w,) int
         Inspection point index of each path vertex, -1 for transit vertices.
     zones : tuple of Zone
     roadmaps : tuple of RoadmapView
+        Zone roadmaps, then the global one (hierarchical) or the flat one.
     length : float
         Metres along ``path`` plus the take-off climb and the landing.
     lower_bound : float
-        Obstacle-free Euclidean TSP tour length through depot and points.
+        Length of the obstacle-free Euclidean tour through depot and points
+        (LKH on straight-line distances), plus climb and landing: no mission
+        through these points is shorter (up to LKH's own optimality gap).
     timings : dict
-        Seconds per phase ("graph", "tsp", "smooth", ...).
+        Seconds per phase: ``graph`` (sampling, collision checks, graph),
+        ``paths`` (shortest paths and smoothing), ``tsp``, ``total``.
     """
 
     scene: object
@@ -67,3 +115,301 @@ class Plan:
     length: float
     lower_bound: float
     timings: dict = field(default_factory=dict)
+
+    @property
+    def ratio(self) -> float:
+        """``length / lower_bound``."""
+        return self.length / self.lower_bound if self.lower_bound > 0 else float("nan")
+
+
+class _Clock:
+    def __init__(self) -> None:
+        self.t = {"graph": 0.0, "paths": 0.0, "tsp": 0.0}
+
+    def add(self, phase: str, since: float) -> float:
+        now = time.perf_counter()
+        self.t[phase] += now - since
+        return now
+
+
+def scene_region(scene) -> tuple[np.ndarray, np.ndarray]:
+    """Box around every obstacle, point and the depot, padded; the global roadmap samples there."""
+    parts = [scene.points, scene.depot[None], scene.start[None]]
+    parts += [o.polytope.vertices for o in scene.obstacles]
+    allp = np.vstack(parts)
+    pad = max(region_padding(scene), 0.25 * scene.planner.global_edge_radius)
+    lower = allp.min(axis=0) - pad
+    upper = allp.max(axis=0) + pad
+    if scene.ground is not None:
+        lower[2] = max(lower[2], scene.ground + scene.vehicle.clearance)
+    upper[2] = max(upper[2], lower[2] + pad)
+    return lower, upper
+
+
+def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer | None = None) -> Plan:
+    """Plan the inspection tour of a scene.
+
+    Parameters
+    ----------
+    scene : Scene
+    method : "hierarchical" (Algorithm 1) or "flat" (one roadmap, one TSP)
+    solver : TSP solver, see :mod:`missionplan.tour` (default LKH via elkai)
+    observer : called with a short message at each stage (progress display)
+
+    Raises
+    ------
+    UnreachableError
+        A roadmap still leaves points unconnected after densifying.
+    """
+    if method not in ("hierarchical", "flat"):
+        raise ValueError(f"method must be 'hierarchical' or 'flat', not {method!r}")
+    say = observer or (lambda msg: None)
+    started = time.perf_counter()
+    clock = _Clock()
+    zones = partition(scene)
+    seeds = np.random.SeedSequence(scene.planner.seed).spawn(len(zones) + 1)
+    rngs = [np.random.default_rng(s) for s in seeds]
+    if method == "hierarchical":
+        path, labels, views = _hierarchical(scene, zones, rngs, clock, solver, say)
+    else:
+        path, labels, views = _flat(scene, zones, rngs, clock, solver, say)
+    t = time.perf_counter()
+    say("tightening the tour")
+    path, labels = _tighten_tour(scene, path, labels)
+    clock.add("paths", t)
+    t = time.perf_counter()
+    bound = euclidean_tour_length(scene)
+    bound_time = time.perf_counter() - t
+    order = labels[labels >= 0]
+    climb = 2.0 * scene.takeoff_height
+    timings = dict(clock.t)
+    timings["bound"] = bound_time
+    timings["total"] = time.perf_counter() - started - bound_time
+    return Plan(
+        scene=scene,
+        method=method,
+        order=order,
+        path=path,
+        path_point=labels,
+        zones=zones,
+        roadmaps=tuple(views),
+        length=polyline_length(path) + climb,
+        lower_bound=bound + climb,
+        timings=timings,
+    )
+
+
+# ----------------------------------------------------------------------------
+# Stages
+# ----------------------------------------------------------------------------
+
+
+def _connected_roadmap(scene, label, terminals, names, lower, upper, n, radius, rng, clock, *, anchor=None,
+                       fixed_samples=None, long_samples=None, long_radius=None,
+                       knob="planner.intermediate_points"):
+    """Sample, connect, and densify until every terminal is connected (bounded).
+
+    Nodes are the terminals, ``n`` fresh samples in the box (more on each
+    densification), ``fixed_samples`` and ``long_samples``; pairs among the
+    terminals and ``long_samples`` may reach ``long_radius``.
+    """
+    obstacles = scene.obstacle_set
+    clearance = scene.vehicle.clearance
+    t = time.perf_counter()
+    fixed = np.zeros((0, 3)) if fixed_samples is None else fixed_samples
+    longs = np.zeros((0, 3)) if long_samples is None else long_samples
+    drawn = sample_free_points(rng, lower, upper, n, obstacles, clearance)
+    for round_ in range(DENSIFY_ROUNDS + 1):
+        samples = np.vstack([drawn, fixed, longs])
+        long_nodes = None
+        if long_radius is not None:
+            first_long = len(terminals) + len(drawn) + len(fixed)
+            long_nodes = np.r_[np.arange(len(terminals)), first_long + np.arange(len(longs))]
+        rm = build_roadmap(label, terminals, samples, radius, obstacles, clearance,
+                           long_radius=long_radius, long_nodes=long_nodes)
+        comp = rm.terminal_components()
+        main = comp[anchor] if anchor is not None else np.bincount(comp).argmax()
+        bad = np.flatnonzero(comp != main)
+        if not len(bad):
+            clock.add("graph", t)
+            return rm
+        if round_ < DENSIFY_ROUNDS:
+            log.info("%s: %d terminals unconnected, densifying", label, len(bad))
+            more = max(n, 200) * (2**round_)
+            drawn = np.vstack([drawn, sample_free_points(rng, lower, upper, more, obstacles, clearance)])
+    clock.add("graph", t)
+    raise UnreachableError([names[i] for i in bad], knob, f"roadmap {label!r} after {DENSIFY_ROUNDS} densifications")
+
+
+def _smoothed_legs(scene, rm: Roadmap, clock, pairs=None) -> Legs:
+    """Shortest roadmap paths between all terminal pairs, each smoothed."""
+    t = time.perf_counter()
+    closure = shortest_path_closure(rm)
+    n = rm.n_terminals
+    if pairs is None:
+        pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
+    chains = [rm.nodes[chain(closure, a, b)] for a, b in pairs]
+    smooth = smooth_chains(chains, scene.obstacle_set, scene.vehicle.clearance)
+    length = np.zeros((n, n))
+    polylines = {}
+    for (a, b), pl in zip(pairs, smooth):
+        polylines[(a, b)] = pl
+        length[a, b] = length[b, a] = polyline_length(pl)
+    clock.add("paths", t)
+    return Legs(length=length, polylines=polylines)
+
+
+def _zone_order(scene, zone: Zone, rng, clock, solver, say):
+    """Step 2: a zone's roadmap, its smoothed legs and its Hamiltonian path."""
+    names = [scene.point_names[i] for i in zone.points]
+    say(f"zone {zone.label}: roadmap")
+    rm = _connected_roadmap(scene, zone.label, scene.points[zone.points], names, zone.lower, zone.upper,
+                            scene.planner.intermediate_points, scene.planner.edge_radius, rng, clock)
+    legs = _smoothed_legs(scene, rm, clock)
+    t = time.perf_counter()
+    order = hamiltonian_path(legs.length, solver=solver)
+    clock.add("tsp", t)
+    return rm, legs, order
+
+
+def _hierarchical(scene, zones, rngs, clock, solver, say):
+    views = []
+    zone_paths = []  # per zone: polyline through its points in order, and vertex labels
+    ends = []  # per zone: (entry point index, exit point index)
+    for zone, rng in zip(zones, rngs):
+        rm, legs, order = _zone_order(scene, zone, rng, clock, solver, say)
+        views.append(RoadmapView(zone.label, rm.nodes, rm.edges, rm.n_terminals))
+        pieces = [(legs.leg(a, b), zone.points[a], zone.points[b]) for a, b in zip(order, order[1:])]
+        if pieces:
+            pl, lab = _join(pieces)
+        else:
+            pl, lab = scene.points[zone.points[order]], zone.points[order].copy()
+        zone_paths.append((pl, lab))
+        ends.append((int(zone.points[order[0]]), int(zone.points[order[-1]])))
+    # Step 3: the global roadmap over the depot and the zones' ends.
+    term_pts = [scene.depot]
+    term_lab = [-1]
+    term_names = ["start"]
+    forced = []
+    slot = {}  # global terminal -> (zone, "entry"/"exit")
+    for z, (a, b) in enumerate(ends):
+        ia = len(term_pts)
+        term_pts.append(scene.points[a]); term_lab.append(a); term_names.append(scene.point_names[a])
+        slot[ia] = (z, 0)
+        if b != a:
+            ib = len(term_pts)
+            term_pts.append(scene.points[b]); term_lab.append(b); term_names.append(scene.point_names[b])
+            slot[ib] = (z, 1)
+            forced.append((ia, ib))
+    lower, upper = scene_region(scene)
+    say("global roadmap")
+    grm = _connected_roadmap(scene, "global", np.array(term_pts), term_names, lower, upper,
+                             scene.planner.global_intermediate_points, scene.planner.global_edge_radius,
+                             rngs[-1], clock, anchor=0, knob="planner.global_intermediate_points")
+    views.append(RoadmapView("global", grm.nodes, grm.edges, grm.n_terminals))
+    glegs = _smoothed_legs(scene, grm, clock)
+    t = time.perf_counter()
+    say("global tour")
+    tour = closed_tour(glegs.length, forced=forced, solver=solver)
+    clock.add("tsp", t)
+    # Step 4: insert the zone paths into the global tour.
+    pieces = []
+    forced_set = {frozenset(e) for e in forced}
+    for u, v in zip(tour, tour[1:]):
+        if frozenset((u, v)) in forced_set:
+            z = slot[u][0]
+            pl, lab = zone_paths[z]
+            if slot[u][1] == 1:
+                pl, lab = pl[::-1], lab[::-1]
+            pieces.append((pl, lab))
+        else:
+            pieces.append((glegs.leg(u, v), term_lab[u], term_lab[v]))
+    # A zone of one point is visited by the global legs through it.
+    path, labels = _join(pieces)
+    return path, labels, views
+
+
+def _flat(scene, zones, rngs, clock, solver, say):
+    """One roadmap over the depot and every point, one closed tour."""
+    n = scene.planner.intermediate_points
+    obstacles = scene.obstacle_set
+    clearance = scene.vehicle.clearance
+    t = time.perf_counter()
+    samples = [sample_free_points(rng, z.lower, z.upper, n, obstacles, clearance) for z, rng in zip(zones, rngs)]
+    lower, upper = scene_region(scene)
+    gsamples = sample_free_points(rngs[-1], lower, upper, scene.planner.global_intermediate_points, obstacles, clearance)
+    clock.add("graph", t)
+    terminals = np.vstack([scene.depot[None], scene.points])
+    names = ["start", *scene.point_names]
+    say("flat roadmap")
+    zone_samples = np.vstack(samples) if samples else np.zeros((0, 3))
+    rm = _connected_roadmap(scene, "flat", terminals, names, lower, upper, 0, scene.planner.edge_radius, rngs[-1],
+                            clock, anchor=0, fixed_samples=zone_samples, long_samples=gsamples,
+                            long_radius=scene.planner.global_edge_radius)
+    views = [RoadmapView("flat", rm.nodes, rm.edges, rm.n_terminals)]
+    legs = _smoothed_legs(scene, rm, clock)
+    t = time.perf_counter()
+    say("flat tour")
+    tour = closed_tour(legs.length, solver=solver)
+    clock.add("tsp", t)
+    lab = np.r_[-1, np.arange(len(scene.points))]
+    pieces = [(legs.leg(u, v), lab[u], lab[v]) for u, v in zip(tour, tour[1:])]
+    path, labels = _join(pieces)
+    return path, labels, views
+
+
+def _join(pieces):
+    """Concatenate leg polylines into one path with vertex labels.
+
+    Each piece is ``(polyline, first_label, last_label)`` for a leg (its
+    interior vertices are transit) or ``(polyline, labels)`` for a ready
+    labelled path. Junction vertices shared by consecutive pieces appear once.
+    """
+    pts, labs = [], []
+    for piece in pieces:
+        if len(piece) == 3:
+            pl, a, b = piece
+            lab = np.full(len(pl), -1)
+            lab[0], lab[-1] = a, b
+        else:
+            pl, lab = piece
+        if pts:
+            pl, lab = pl[1:], lab[1:]
+        pts.append(np.asarray(pl, float))
+        labs.append(np.asarray(lab, int))
+    path = np.vstack(pts)
+    labels = np.concatenate(labs)
+    # Drop exact repeats of the same transit vertex.
+    keep = np.ones(len(path), bool)
+    same = np.all(path[1:] == path[:-1], axis=1) & (labels[1:] < 0)
+    keep[1:] = ~same
+    return path[keep], labels[keep]
+
+
+def _tighten_tour(scene, path, labels):
+    fixed = labels >= 0
+    fixed[0] = fixed[-1] = True
+    out = tighten([path], scene.obstacle_set, scene.vehicle.clearance, fixed=[fixed])[0]
+    # Vertices only move or vanish; inspection points and ends never move.
+    key = {tuple(p): int(l) for p, l in zip(path[labels >= 0], labels[labels >= 0])}
+    lab = np.array([key.get(tuple(p), -1) for p in out])
+    return out, lab
+
+
+def euclidean_tour_length(scene, *, runs: int = 2) -> float:
+    """Obstacle-free Euclidean closed tour through the depot and every point (LKH).
+
+    This ignores obstacles, so no mission visiting these points can be
+    shorter than the optimal such tour; LKH finds it or comes within a
+    fraction of a percent on these sizes.
+    """
+    pts = np.vstack([scene.depot[None], scene.points])
+    if len(pts) < 2:
+        return 0.0
+    D = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+    if len(pts) <= 3:
+        tour = list(range(len(pts))) + [0]
+    else:
+        tour = lkh(integer_weights(D), runs=runs)
+    t = np.asarray(tour)
+    return float(D[t[:-1], t[1:]].sum())

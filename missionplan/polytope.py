@@ -375,6 +375,11 @@ def segments_clearance_ok(obstacles: ObstacleSet, P, Q, clearance: float, chunk:
                 continue
             grown = _clip_hits(P[idx], Q[idx], poly.A, poly.b + clearance)
             unsure = idx[grown]
+            if not len(unsure):
+                continue
+            hit = _clip_hits(P[unsure], Q[unsure], poly.A, poly.b)
+            ok[unsure[hit]] = False
+            unsure = unsure[~hit]
             if len(unsure):
                 ok[unsure] = segment_distance(P[unsure], Q[unsure], poly) >= clearance
     return ok

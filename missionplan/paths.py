@@ -1,0 +1,227 @@
+"""Shortest paths between terminals, and straightened legs.
+
+:func:`shortest_path_closure` runs Dijkstra from every terminal at once
+(``scipy.sparse.csgraph``) and gives the terminal-to-terminal length matrix
+and the node chain behind each entry (the paper's Section 3.2).
+
+Roadmap chains zig-zag between random samples. :func:`smooth_chains`
+replaces each chain by its shortest sub-chain of straight segments that
+keep ``clearance`` (a shortest path over the chain's mutually visible
+vertex pairs, which is never longer than "shortcut to the farthest visible
+node and repeat"), so two points in plain sight are joined by one straight
+leg. :func:`tighten` then pulls the remaining corners towards the straight
+line between their neighbours while the legs stay clear, like a string
+pulled taut around the obstacles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse.csgraph import dijkstra
+
+from .polytope import ObstacleSet, segments_clearance_ok
+from .roadmap import Roadmap
+
+__all__ = ["Closure", "shortest_path_closure", "chain", "smooth_chains", "tighten", "polyline_length"]
+
+
+@dataclass(frozen=True, eq=False)
+class Closure:
+    """Terminal-to-terminal shortest paths on a roadmap.
+
+    Attributes
+    ----------
+    terminals : (t,) int
+        Roadmap node indices of the terminals.
+    length : (t, t)
+        Roadmap shortest-path lengths, metres (inf where unreachable).
+    predecessors : (t, n) int
+        Dijkstra predecessor of each node from each terminal (-9999: none).
+    """
+
+    terminals: np.ndarray
+    length: np.ndarray
+    predecessors: np.ndarray
+
+
+def shortest_path_closure(roadmap: Roadmap, terminals=None) -> Closure:
+    """Dijkstra from each terminal (default: all of the roadmap's terminals)."""
+    term = np.arange(roadmap.n_terminals) if terminals is None else np.asarray(terminals)
+    dist, pred = dijkstra(roadmap.graph, directed=False, indices=term, return_predecessors=True)
+    return Closure(terminals=term, length=dist[:, term], predecessors=pred)
+
+
+def chain(closure: Closure, a: int, b: int) -> list[int]:
+    """Roadmap node indices of the shortest path from terminal ``a`` to terminal ``b``."""
+    pred = closure.predecessors[a]
+    target = int(closure.terminals[b])
+    source = int(closure.terminals[a])
+    out = [target]
+    while out[-1] != source:
+        nxt = int(pred[out[-1]])
+        if nxt < 0:
+            raise ValueError("terminals are not connected")
+        out.append(nxt)
+    return out[::-1]
+
+
+def polyline_length(points: np.ndarray) -> float:
+    """Metres along a polyline (k, 3)."""
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+
+
+def smooth_chains(chains: list[np.ndarray], obstacles: ObstacleSet, clearance: float) -> list[np.ndarray]:
+    """Shortest clear sub-chain of each polyline (vertices kept in order).
+
+    All vertex pairs of all chains are tested in one vectorised clearance
+    call; then, per chain, a shortest path over the visible pairs (a DAG
+    from the first vertex to the last; consecutive vertices are always
+    visible, being roadmap edges).
+
+    Parameters
+    ----------
+    chains : list of (k_i, 3) arrays
+        Polylines whose consecutive segments are clear.
+
+    Returns
+    -------
+    list of (k'_i, 3) arrays, same ends, k'_i <= k_i.
+    """
+    P, Q, owner, pi, pj = [], [], [], [], []
+    for c, pts in enumerate(chains):
+        k = len(pts)
+        if k <= 2:
+            continue
+        i, j = np.triu_indices(k, 2)
+        P.append(pts[i])
+        Q.append(pts[j])
+        owner.append(np.full(len(i), c))
+        pi.append(i)
+        pj.append(j)
+    if not P:
+        return [np.asarray(c) for c in chains]
+    vis = segments_clearance_ok(obstacles, np.vstack(P), np.vstack(Q), clearance)
+    owner = np.concatenate(owner)
+    pi = np.concatenate(pi)
+    pj = np.concatenate(pj)
+    order = np.argsort(owner, kind="stable")
+    bounds = np.searchsorted(owner[order], np.arange(len(chains) + 1))
+    out = []
+    for c, pts in enumerate(chains):
+        k = len(pts)
+        if k <= 2:
+            out.append(np.asarray(pts))
+            continue
+        sel = order[bounds[c] : bounds[c + 1]]
+        ok = vis[sel]
+        ii = pi[sel][ok]
+        jj = pj[sel][ok]
+        seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        dist = np.full(k, np.inf)
+        back = np.arange(k) - 1
+        dist[0] = 0.0
+        jump = np.linalg.norm(pts[jj] - pts[ii], axis=1)
+        # DAG relaxation in vertex order: vertex j is final once all i < j are.
+        by_target = np.argsort(jj, kind="stable")
+        ii, jj, jump = ii[by_target], jj[by_target], jump[by_target]
+        starts = np.searchsorted(jj, np.arange(k + 1))
+        for j in range(1, k):
+            best = dist[j - 1] + seg[j - 1]
+            arg = j - 1
+            lo, hi = starts[j], starts[j + 1]
+            if hi > lo:
+                cand = dist[ii[lo:hi]] + jump[lo:hi]
+                m = int(np.argmin(cand))
+                if cand[m] < best:
+                    best = cand[m]
+                    arg = int(ii[lo + m])
+            dist[j] = best
+            back[j] = arg
+        keep = [k - 1]
+        while keep[-1] != 0:
+            keep.append(int(back[keep[-1]]))
+        out.append(np.asarray(pts)[keep[::-1]])
+    return out
+
+
+def tighten(
+    polylines: list[np.ndarray],
+    obstacles: ObstacleSet,
+    clearance: float,
+    *,
+    fixed: list[np.ndarray] | None = None,
+    rounds: int = 12,
+) -> list[np.ndarray]:
+    """Pull the free interior vertices of polylines taut, keeping every segment clear.
+
+    Each round moves every other interior vertex part of the way to the
+    nearest point of the segment joining its neighbours (all of them in one
+    vectorised clearance test; the largest step of 1, 1/2, 1/4 whose two new
+    segments stay clear wins), alternating odd and even vertices so that
+    neighbours never move together. Lengths never increase.
+
+    Parameters
+    ----------
+    fixed : list of (k_i,) bool, optional
+        Vertices that must not move (inspection points); the ends never move.
+    """
+    lines = [np.array(p, float) for p in polylines]
+    if fixed is None:
+        fixed = [np.zeros(len(p), bool) for p in lines]
+    steps = (1.0, 0.5, 0.25)
+    for r in range(rounds):
+        parity = r % 2
+        idx_line, idx_v = [], []
+        for li, (p, f) in enumerate(zip(lines, fixed)):
+            if len(p) < 3:
+                continue
+            v = np.arange(1, len(p) - 1)
+            v = v[(v % 2 == parity) & ~f[v]]
+            idx_line.append(np.full(len(v), li))
+            idx_v.append(v)
+        if not idx_line:
+            break
+        idx_line = np.concatenate(idx_line)
+        idx_v = np.concatenate(idx_v)
+        if not len(idx_v):
+            continue
+        A = np.array([lines[l][v - 1] for l, v in zip(idx_line, idx_v)])
+        V = np.array([lines[l][v] for l, v in zip(idx_line, idx_v)])
+        C = np.array([lines[l][v + 1] for l, v in zip(idx_line, idx_v)])
+        ac = C - A
+        t = np.clip(np.einsum("ij,ij->i", V - A, ac) / np.maximum(np.einsum("ij,ij->i", ac, ac), 1e-12), 0, 1)
+        target = A + t[:, None] * ac
+        moved = np.zeros(len(V), bool)
+        newV = V.copy()
+        for s in steps:
+            todo = np.flatnonzero(~moved)
+            if not len(todo):
+                break
+            W = V[todo] + s * (target[todo] - V[todo])
+            ok = segments_clearance_ok(obstacles, A[todo], W, clearance) & segments_clearance_ok(obstacles, W, C[todo], clearance)
+            newV[todo[ok]] = W[ok]
+            moved[todo[ok]] = True
+        total = 0.0
+        for k in np.flatnonzero(moved):
+            lines[idx_line[k]][idx_v[k]] = newV[k]
+            total += float(np.linalg.norm(newV[k] - V[k]))
+        if total < 1e-4:
+            break
+    # Drop vertices that became collinear with their neighbours.
+    return [_drop_collinear(p, f) for p, f in zip(lines, fixed)]
+
+
+def _drop_collinear(p: np.ndarray, fixed: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+    if len(p) < 3:
+        return p
+    keep = np.ones(len(p), bool)
+    a = p[:-2]
+    b = p[1:-1]
+    c = p[2:]
+    detour = np.linalg.norm(b - a, axis=1) + np.linalg.norm(c - b, axis=1) - np.linalg.norm(c - a, axis=1)
+    keep[1:-1] = (detour > tol) | fixed[1:-1]
+    # Removing a vertex between two removed ones is still safe: the segment
+    # joining kept neighbours lies on the same straight line.
+    return p[keep]

@@ -1,0 +1,162 @@
+"""Visiting orders: TSP tours, Hamiltonian paths, forced edges (eqs. 14, 18).
+
+Every function takes a ``solver``: a callable from a square integer matrix
+to a closed tour from node 0 (``[0, ..., 0]``). The default is LKH-3
+through elkai (:func:`lkh`); tests pass :func:`brute_force` to check the
+dummy-node and forced-edge transformations without LKH.
+
+elkai truncates weights to integers and aborts the process above about
+2.1e7, so :func:`integer_weights` scales every instance to at most
+``WEIGHT_CAP``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Callable
+
+import numpy as np
+
+__all__ = [
+    "WEIGHT_CAP",
+    "integer_weights",
+    "lkh",
+    "brute_force",
+    "closed_tour",
+    "hamiltonian_path",
+    "tour_length",
+]
+
+#: Largest integer weight handed to a solver (elkai aborts near 2.1e7).
+WEIGHT_CAP = 10_000_000
+
+Solver = Callable[[np.ndarray], list]
+
+
+def integer_weights(D: np.ndarray, cap: int = WEIGHT_CAP) -> np.ndarray:
+    """Scale a non-negative finite matrix to integers in [0, cap], rounding."""
+    D = np.asarray(D, float)
+    top = float(D.max()) if D.size else 0.0
+    scale = cap / top if top > 0 else 1.0
+    return np.rint(D * scale).astype(np.int64)
+
+
+def lkh(W: np.ndarray, runs: int = 4) -> list:
+    """LKH-3 (elkai) on an integer matrix; closed tour from node 0."""
+    n = len(W)
+    if n <= 3:
+        return brute_force(W)
+    import elkai
+
+    tour = elkai.DistanceMatrix(W.tolist()).solve_tsp(runs=runs)
+    return [int(v) for v in tour]
+
+
+def brute_force(W: np.ndarray) -> list:
+    """Exact closed tour from node 0 by enumeration (n <= 9); for tests and tiny cases."""
+    n = len(W)
+    if n == 1:
+        return [0, 0]
+    if n > 9:
+        raise ValueError("brute force is for at most 9 nodes")
+    best, best_tour = None, None
+    for perm in itertools.permutations(range(1, n)):
+        tour = (0, *perm, 0)
+        cost = sum(int(W[a, b]) for a, b in zip(tour, tour[1:]))
+        if best is None or cost < best:
+            best, best_tour = cost, tour
+    return list(best_tour)
+
+
+def tour_length(D: np.ndarray, tour) -> float:
+    """Sum of ``D`` along consecutive tour nodes."""
+    t = np.asarray(tour)
+    return float(np.asarray(D)[t[:-1], t[1:]].sum())
+
+
+def closed_tour(D: np.ndarray, *, forced=(), solver: Solver | None = None) -> list:
+    """Shortest closed tour from node 0 that uses every forced edge (eq. 18).
+
+    Forced edges are kept by a cost transformation: every edge that is not
+    forced costs ``M`` more, where ``M`` exceeds the length of a feasible
+    tour that contains all forced edges. A tour with all k forced edges
+    then pays ``(n - k) M``; dropping any forced edge adds at least ``M``,
+    more than any saving on the lengths, so an optimal tour keeps them all.
+
+    Parameters
+    ----------
+    D : (n, n) symmetric, metres (or seconds)
+    forced : pairs (i, j), disjoint (each node in at most one pair)
+
+    Returns
+    -------
+    list of n + 1 node indices, from 0 back to 0.
+    """
+    solver = solver or lkh
+    D = np.asarray(D, float)
+    n = len(D)
+    if n == 1:
+        return [0, 0]
+    forced = [(int(i), int(j)) for i, j in forced]
+    if not forced:
+        return _validated(solver(integer_weights(D)), n)
+    mask = np.zeros((n, n), bool)
+    for i, j in forced:
+        mask[i, j] = mask[j, i] = True
+    big = _feasible_length(D, forced) + 1.0
+    cost = D + np.where(mask, 0.0, big)
+    np.fill_diagonal(cost, 0.0)
+    tour = _validated(solver(integer_weights(cost)), n)
+    edges = {frozenset(e) for e in zip(tour, tour[1:])}
+    missing = [e for e in forced if frozenset(e) not in edges]
+    if missing:  # never expected; guard against a solver that ignores costs
+        raise RuntimeError(f"solver dropped forced edges {missing}")
+    return tour
+
+
+def _feasible_length(D: np.ndarray, forced) -> float:
+    """Length of a simple tour that contains every forced edge (upper bound)."""
+    in_pair = {v for e in forced for v in e}
+    seq = [0] if 0 not in in_pair else []
+    for i, j in forced:
+        seq += [i, j]
+    seq += [v for v in range(len(D)) if v not in in_pair and v != 0]
+    if seq[0] != 0:  # 0 sits in a pair: start the walk at it
+        k = seq.index(0)
+        pair_start = k - (k % 2)
+        seq = seq[pair_start:] + seq[:pair_start]
+    walk = seq + [seq[0]]
+    return float(sum(D[a, b] for a, b in zip(walk, walk[1:])))
+
+
+def hamiltonian_path(D: np.ndarray, *, solver: Solver | None = None) -> list:
+    """Shortest Hamiltonian path over all nodes, free at both ends (eq. 14).
+
+    A dummy node joined to every node at zero cost turns the path into a
+    closed tour; the tour from the dummy, without it, is the path.
+
+    Returns
+    -------
+    list of the n node indices in path order.
+    """
+    solver = solver or lkh
+    D = np.asarray(D, float)
+    n = len(D)
+    if n == 1:
+        return [0]
+    ext = np.zeros((n + 1, n + 1))
+    ext[1:, 1:] = D
+    tour = _validated(solver(integer_weights(ext)), n + 1)
+    return [v - 1 for v in tour[1:-1]]
+
+
+def _validated(tour, n: int) -> list:
+    tour = [int(v) for v in tour]
+    if tour[-1] != tour[0]:
+        tour = tour + [tour[0]]
+    if tour[0] != 0:
+        k = tour.index(0)
+        tour = tour[k:-1] + tour[:k] + [0]
+    if sorted(tour[:-1]) != list(range(n)):
+        raise RuntimeError("solver returned an invalid tour")
+    return tour
