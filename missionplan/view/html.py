@@ -93,7 +93,7 @@ def _tour_traces(go, d: ViewData) -> list:
         step = max(1, int(np.ceil(len(moving) / DIRECTION_CONES)))
         pick = moving[step // 2 :: step]
         mid = tour[pick] + 0.5 * seg[pick]
-        size = min(0.03 * d.size, max(0.5, 0.6 * float(np.median(length[moving]))))
+        size = min(0.015 * d.size, max(0.3, 0.4 * float(np.median(length[moving]))))
         traces.append(_cones(go, mid + 0.5 * size * seg[pick] / length[pick, None], seg[pick], size, "#222222",
                              name="tour direction", legendgroup="tour", showlegend=False))
     return traces
@@ -214,6 +214,8 @@ def figure(scene, plan=None, mission=None, *, data: ViewData | None = None):
         legend={"x": 0.0, "y": 0.97, "bgcolor": "rgba(255,255,255,0.7)", "itemsizing": "constant"},
         scene={
             "aspectmode": "data",
+            # From the south-east and above, far enough for a long structure to fit.
+            "camera": {"eye": {"x": 1.3, "y": -2.3, "z": 1.1}, "up": {"x": 0, "y": 0, "z": 1}},
             "xaxis": {"title": {"text": "east (m)"}},
             "yaxis": {"title": {"text": "north (m)"}},
             "zaxis": {"title": {"text": "up (m)"}},
@@ -241,9 +243,18 @@ def html_page(scene, plan=None, mission=None, *, width: int | None = None, heigh
         full_html=True,
         div_id=DIV_ID,
         default_width=f"{int(width)}px" if width else "100%",
-        default_height=f"{int(height)}px" if height else "100vh",
+        default_height=f"{int(height)}px" if height else "100%",
         config={"displaylogo": False, "responsive": True,
                 "toImageButtonOptions": {"filename": "missionplan-view"}},
         validate=True,
     )
+    # A page title, and no body margin: the plot fills the window without scrollbars.
+    title = _escape(f"{scene.name}: missionplan view")
+    html = html.replace('<meta charset="utf-8" />', f'<meta charset="utf-8" />\n    <title>{title}</title>', 1)
+    html = html.replace("<style>html, body {height: 100%;}</style>",
+                        "<style>html, body { height: 100%; margin: 0; overflow: hidden; }</style>", 1)
     return html
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")

@@ -135,8 +135,67 @@ def scene_extent(scene) -> tuple[np.ndarray, np.ndarray]:
     return allp.min(axis=0), allp.max(axis=0)
 
 
+@dataclass(frozen=True, eq=False)
+class _Flown:
+    """A Mission or a FlightPlan read from a file, reduced to what the views need."""
+
+    name: str
+    start: np.ndarray
+    polyline: np.ndarray  # start, take-off, waypoints, landing
+    positions: np.ndarray  # (n, 3) waypoints
+    yaw: np.ndarray  # (n,) compass degrees, NaN = none
+    point: np.ndarray  # (n,) scene point index, -1 = transit
+
+
+def _flown(scene, mission) -> _Flown:
+    """Normalise a :class:`~missionplan.mission.Mission` or a ``FlightPlan``."""
+    if isinstance(mission, _Flown):
+        return mission
+    start = np.asarray(mission.start, float).reshape(3)
+    pos = np.asarray(mission.positions, float).reshape(-1, 3)
+    yaw = np.asarray(mission.yaw, float).reshape(-1)
+    if hasattr(mission, "polyline"):  # Mission: knows its stops and their points
+        name = str(mission.name)
+        line = np.asarray(mission.polyline, float)
+        point = np.asarray(mission.point, np.int64).copy()
+        stop = np.asarray(mission.stop, bool)
+        point[(point < 0) | (point >= len(scene.points)) | ~stop] = -1
+        if not (point >= 0).any():  # built without point indices: match the stops
+            point = np.where(stop, _match_points(scene.points, pos), -1)
+    else:  # FlightPlan from a .plan / .waypoints file
+        name = "mission file"
+        parts = [start[None]]
+        if getattr(mission, "takeoff", None) is not None:
+            parts.append(np.asarray(mission.takeoff, float)[None])
+        parts.append(pos)
+        if getattr(mission, "land", None) is not None:
+            parts.append(np.asarray(mission.land, float)[None])
+        line = np.vstack(parts)
+        point = _match_points(scene.points, pos)
+    return _Flown(name, start, line, pos, yaw, point)
+
+
+def _match_points(points: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    """Index of the scene point within 0.5 m of each waypoint, -1 if none."""
+    out = np.full(len(pos), -1, np.int64)
+    if not len(points) or not len(pos):
+        return out
+    from scipy.spatial import cKDTree
+
+    d, i = cKDTree(points).query(pos, distance_upper_bound=_MATCH_TOLERANCE)
+    hit = np.isfinite(d)
+    out[hit] = i[hit]
+    return out
+
+
 def check_mission(scene, mission) -> None:
     """Refuse a mission that does not belong to the scene.
+
+    Parameters
+    ----------
+    scene : Scene
+    mission : Mission or FlightPlan
+        A FlightPlan must be read in the scene's frame (``origin=scene.origin``).
 
     Raises
     ------
@@ -145,22 +204,21 @@ def check_mission(scene, mission) -> None:
         the scene's ``start``, or a waypoint lies more than
         :data:`EXTENT_MARGIN` metres outside the scene's bounding box.
     """
+    f = _flown(scene, mission)
     start = np.asarray(scene.start, float)
-    home = np.asarray(mission.start, float)
-    gap = float(np.linalg.norm(home - start))
+    gap = float(np.linalg.norm(f.start - start))
     if not np.isfinite(gap) or gap > HOME_TOLERANCE:
         raise MissionFileError(
-            f"mission {mission.name!r}: home {_fmt(home)} is {gap:.1f} m from the scene's start "
+            f"{f.name}: home {_fmt(f.start)} is {gap:.1f} m from the scene's start "
             f"{_fmt(start)} (more than {HOME_TOLERANCE:g} m): the mission does not belong to scene {scene.name!r}"
         )
     lo, hi = scene_extent(scene)
-    pos = np.asarray(mission.positions, float).reshape(-1, 3)
-    out = np.flatnonzero(np.any((pos < lo - EXTENT_MARGIN) | (pos > hi + EXTENT_MARGIN), axis=1))
+    out = np.flatnonzero(np.any((f.polyline < lo - EXTENT_MARGIN) | (f.polyline > hi + EXTENT_MARGIN), axis=1))
     if len(out):
-        i = int(out[0])
+        p = f.polyline[int(out[0])]
         raise MissionFileError(
-            f"mission {mission.name!r}: waypoint {i} at {_fmt(pos[i])} is more than {EXTENT_MARGIN:g} m "
-            f"outside scene {scene.name!r} (box {_fmt(lo)} to {_fmt(hi)}): the mission does not belong to it"
+            f"{f.name}: waypoint at {_fmt(p)} is more than {EXTENT_MARGIN:g} m outside scene "
+            f"{scene.name!r} (box {_fmt(lo)} to {_fmt(hi)}): the mission does not belong to it"
         )
 
 
@@ -276,26 +334,6 @@ def _outward(v: np.ndarray, tri: np.ndarray) -> np.ndarray:
     return out
 
 
-def _mission_point_indices(scene, mission) -> np.ndarray:
-    """Scene point index of each mission waypoint, -1 for transit.
-
-    Uses ``mission.point`` when it holds indices; otherwise (a mission read
-    from a file) matches each stop to the nearest scene point within 0.5 m.
-    """
-    k = len(scene.points)
-    pidx = np.asarray(mission.point, np.int64).copy() if mission.point is not None else np.full(len(mission), -1)
-    pidx[(pidx < 0) | (pidx >= k)] = -1
-    if (pidx >= 0).any() or not k:
-        return pidx
-    stops = np.flatnonzero(np.asarray(mission.stop, bool))
-    if len(stops):
-        d = np.linalg.norm(mission.positions[stops, None, :] - scene.points[None, :, :], axis=2)
-        near = d.argmin(axis=1)
-        ok = d[np.arange(len(stops)), near] <= _MATCH_TOLERANCE
-        pidx[stops[ok]] = near[ok]
-    return pidx
-
-
 def view_data(scene, plan=None, mission=None, *, edge_budget: int = ROADMAP_EDGE_BUDGET) -> ViewData:
     """Gather what the views draw (see :class:`ViewData`).
 
@@ -306,20 +344,21 @@ def view_data(scene, plan=None, mission=None, *, edge_budget: int = ROADMAP_EDGE
     """
     if mission is not None:
         check_mission(scene, mission)
+        mission = _flown(scene, mission)
     points = np.asarray(scene.points, float).reshape(-1, 3)
     k = len(points)
     tour_index = np.full(k, -1, np.int64)
     yaw = np.asarray(scene.yaw, float).copy() if scene.yaw is not None else np.full(k, np.nan)
     tour = None
     if mission is not None:
-        pidx = _mission_point_indices(scene, mission)
-        visits = np.flatnonzero(pidx >= 0)
-        firsts: dict[int, int] = {}
-        for w in visits:  # first visit counts; one entry per stop, k at most
-            firsts.setdefault(int(pidx[w]), int(w))
-        for n, (p, w) in enumerate(firsts.items()):
-            tour_index[p] = n
-            yaw[p] = float(mission.yaw[w])
+        visits = np.flatnonzero(mission.point >= 0)
+        pts, first = np.unique(mission.point[visits], return_index=True)  # a point's first visit counts
+        by_time = np.argsort(first)
+        w = visits[first[by_time]]  # waypoint of each visited point, in flying order
+        p = pts[by_time]
+        tour_index[p] = np.arange(len(p))
+        known = np.isfinite(mission.yaw[w])
+        yaw[p[known]] = mission.yaw[w[known]]
         tour = np.asarray(mission.polyline, float)
     elif plan is not None:
         order = np.asarray(plan.order, np.int64)
