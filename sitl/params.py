@@ -69,23 +69,25 @@ class QuadrotorParams:
 
     * ``max_speed`` 1.1 m/s: the paper's speed bound; the commanded mission
       speed is clipped to it.
-    * ``max_accel`` 1.0 m/s^2, ``brake_accel`` 0.5 m/s^2: a high-inertia
-      platform manoeuvres gently; braking plans with half the acceleration
-      limit so that the velocity loop's lag does not overshoot stops.
+    * ``max_accel`` 1.5 m/s^2, ``brake_accel`` 1.0 m/s^2: a high-inertia
+      platform manoeuvres gently (1.5 m/s^2 needs 8.7 deg of tilt); braking
+      plans with two thirds of the limit so that the velocity loop's lag
+      does not overshoot stops.
     * ``max_tilt_deg`` 20: attitude command limit (never reached at
-      ``max_accel``, which needs 5.8 deg; it bounds transients).
+      ``max_accel``; it bounds transients).
     * ``max_rate_deg`` 90 deg/s roll and pitch, ``max_yaw_rate_deg``
       30 deg/s: PX4-like conservative limits for a large airframe.
-    * Gains ``k_pos`` 0.8, ``k_vel`` 2.0, ``k_att`` 6.0, ``k_rate`` 25.0
+    * Gains ``k_pos`` 1.2, ``k_vel`` 3.0, ``k_att`` 9.0, ``k_rate`` 25.0
       (1/s): each loop about 3x slower than the one inside it; the rate loop
-      at 25 1/s with a 100 Hz control period keeps k dt = 0.25.
+      at 25 1/s with a 100 Hz control period keeps k dt = 0.25. With these a
+      stop costs about 1.4 s more than flying its leg at cruise speed.
     * ``stop_speed`` 0.05 m/s, ``stop_rate`` 0.05 rad/s,
       ``stop_yaw_deg`` 5: an inspection point is "reached" when inside its
       acceptance radius, slower than both thresholds and within 5 deg of its
       yaw. The paper's 1e-6 is an idealisation: with exponential settling at
       ~1 1/s it would add ~14 s per stop for no physical benefit.
     * ``land_depth`` 0.2 m: the landing reference lies this far below the
-      start so that the vehicle touches down at ~0.16 m/s instead of
+      start so that the vehicle touches down at ~0.24 m/s instead of
       approaching the ground asymptotically.
     * ``dt`` 0.01 s: fixed control period; each period is one RK4 step with
       rotor speeds held (zero-order hold, ideal ESCs).
@@ -103,14 +105,14 @@ class QuadrotorParams:
     omega_max: float = 620.0
     omega_idle: float = 60.0
     max_speed: float = 1.1
-    max_accel: float = 1.0
-    brake_accel: float = 0.5
+    max_accel: float = 1.5
+    brake_accel: float = 1.0
     max_tilt_deg: float = 20.0
     max_rate_deg: float = 90.0
     max_yaw_rate_deg: float = 30.0
-    k_pos: float = 0.8
-    k_vel: float = 2.0
-    k_att: float = 6.0
+    k_pos: float = 1.2
+    k_vel: float = 3.0
+    k_att: float = 9.0
     k_rate: float = 25.0
     stop_speed: float = 0.05
     stop_rate: float = 0.05
