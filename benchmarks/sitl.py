@@ -1,0 +1,123 @@
+"""Simulator speed: a long mission as a multiple of real time, and leg_times throughput.
+
+Cases
+-----
+* ``mission``: the bridge scene planned and flown when the planner is
+  available (``missions/bridge.yaml``), else a seeded synthetic mission of
+  150 waypoints (every fifth an inspection stop, ~700 m, ~13 simulated
+  minutes). Median wall time of 5 runs after one warm-up (numba compile /
+  cache load excluded; reported separately).
+* ``leg_times``: 3000 random 2-3 point legs of 2-14 m (about the bridge's
+  ``cost: simulated`` workload: 6 zones x 435 point pairs x 3 paths = 7830
+  legs), median of 3 runs; the projected bridge time is 7830 / throughput.
+
+Prints a table and writes ``benchmarks/results/sitl.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+# this script is named like the package it measures: keep its folder off the import path
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import sitl  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _synthetic():
+    rng = np.random.default_rng(1)
+    cur = np.array([0.0, 0.0, 3.0])
+    wps = [sitl.Waypoint("takeoff", cur.copy(), stop=True)]
+    for k in range(150):
+        cur = cur + rng.normal(size=3) * [4, 4, 0.5]
+        cur[2] = max(cur[2], 1.5)
+        wps.append(sitl.Waypoint("waypoint", cur.copy(), yaw_deg=float(rng.uniform(0, 360)), stop=(k % 5 == 4)))
+    wps += [sitl.Waypoint("waypoint", [0, 0, 3.0]), sitl.Waypoint("land", [0, 0, 0])]
+    return "synthetic-150", np.zeros(3), wps, 1.1
+
+
+def _bridge():
+    try:
+        from missionplan.flight import mission_waypoints
+        from missionplan.mission import from_plan
+        from missionplan.plan import plan
+        from missionplan.scene import load_scene
+
+        scene = load_scene(ROOT / "missions" / "bridge.yaml")
+        mission = from_plan(plan(scene))
+    except Exception as exc:  # planner not there yet: say so and use the synthetic mission
+        print(f"(bridge mission unavailable: {type(exc).__name__}: {exc}; using a synthetic one)", file=sys.stderr)
+        return None
+    return "bridge", mission.start, mission_waypoints(mission), float(mission.speed)
+
+
+def main() -> None:
+    params = sitl.QuadrotorParams()
+    rows = []
+    t0 = time.perf_counter()
+    sitl.fly(params, [0, 0, 0], [sitl.Waypoint("takeoff", [0, 0, 1], stop=True)], 1.1)
+    sitl.leg_times(params, [[[0, 0, 1], [1, 0, 1]]], 1.1)
+    warm = time.perf_counter() - t0
+    name, start, wps, speed = _bridge() or _synthetic()
+    walls = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        r = sitl.fly(params, start, wps, speed)
+        walls.append(time.perf_counter() - t0)
+    wall = statistics.median(walls)
+    rows.append({"case": f"fly {name}", "size": len(wps), "simulated_s": round(r.total_time, 2),
+                 "wall_s": round(wall, 4), "x_real_time": round(r.total_time / wall, 1), "per_s": "",
+                 "note": f"L={r.path_length:.0f} m, c/(L/v)={r.total_time / r.nominal_time:.3f}"})
+    rng = np.random.default_rng(2)
+    legs = []
+    for _ in range(3000):
+        a = rng.uniform(-5, 5, 3)
+        k = int(rng.integers(2, 4))
+        pts = [a]
+        for _ in range(k - 1):
+            pts.append(pts[-1] + rng.normal(size=3) * [4, 4, 1])
+        legs.append(np.array(pts))
+    walls = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        lt = sitl.leg_times(params, legs, 1.1)
+        walls.append(time.perf_counter() - t0)
+    wall = statistics.median(walls)
+    rows.append({"case": "leg_times", "size": len(legs), "simulated_s": round(float(np.nansum(lt)), 1),
+                 "wall_s": round(wall, 4), "x_real_time": round(float(np.nansum(lt)) / wall, 1),
+                 "per_s": round(len(legs) / wall, 1),
+                 "note": f"bridge cost: simulated (7830 legs) ~ {7830 / (len(legs) / wall):.1f} s"})
+    rows.append({"case": "compile/cache load", "size": "", "simulated_s": "", "wall_s": round(warm, 3),
+                 "x_real_time": "", "per_s": "", "note": "first calls in a fresh process"})
+    try:
+        commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, check=False).stdout.strip()
+    except OSError:
+        commit = ""
+    for row in rows:
+        row["commit"] = commit
+    cols = list(rows[0])
+    widths = {c: max(len(c), *(len(str(r[c])) for r in rows)) for c in cols}
+    print("  ".join(c.ljust(widths[c]) for c in cols))
+    for row in rows:
+        print("  ".join(str(row[c]).ljust(widths[c]) for c in cols))
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    from missionplan.atomic import write_atomic
+
+    write_atomic(ROOT / "benchmarks" / "results" / "sitl.csv", buf.getvalue())
+
+
+if __name__ == "__main__":
+    main()
