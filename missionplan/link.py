@@ -446,7 +446,7 @@ class VehicleLink:
         current = 0
         prev_pos = None
         last_pos = None
-        armed_seen = in_air_seen = False
+        armed_seen = False
         landed = None
         while True:
             now = time.monotonic()
@@ -474,8 +474,8 @@ class VehicleLink:
                     prev_pos = data
             elif kind == "landed":
                 landed = data
-                in_air_seen |= data in (LandedState.IN_AIR, LandedState.TAKING_OFF, LandedState.LANDING)
             elif kind == "armed":
+                # A first False may be stale (from before arming): it counts once True was seen.
                 armed_seen |= bool(data)
                 if not data and armed_seen:
                     rep["_disarmed"] = True
@@ -494,7 +494,8 @@ class VehicleLink:
             disarmed = rep.get("_disarmed", False)
             if rep["outcome"] == "crashed" and disarmed:
                 break
-            if finished and (disarmed or (in_air_seen and landed == LandedState.ON_GROUND)):
+            # The landing item is reached on touchdown: on the ground or disarmed after it is the end.
+            if finished and (disarmed or landed == LandedState.ON_GROUND):
                 rep["outcome"] = "landed"
                 # Collect the last messages (flight time) for a moment.
                 end = time.monotonic() + 0.5

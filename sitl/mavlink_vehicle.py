@@ -386,8 +386,11 @@ class MavlinkVehicle:
         self.attitude = np.asarray(f.attitude, float).copy()
         self.yaw_deg = float(f.yaw_deg)
         kind = self.plan.waypoints[min(self.wp_offset + int(f.current), len(self.plan.waypoints) - 1)].kind
+        before = self.landed_state
         self.landed_state = (mavlink.MAV_LANDED_STATE_TAKEOFF if kind == "takeoff" else
                              mavlink.MAV_LANDED_STATE_LANDING if kind == "land" else mavlink.MAV_LANDED_STATE_IN_AIR)
+        if self.landed_state != before:
+            self._state_changed()
 
     def _landing_done(self) -> bool:
         return self.plan is not None and bool(self.plan.waypoints) and self.plan.waypoints[-1].kind == "land"
@@ -403,6 +406,7 @@ class MavlinkVehicle:
         hit = self._obstacle_near(p1)
         self.crashed = True
         self.armed = False
+        self._state_changed()
         self.velocity = np.zeros(3)
         self.landed_state = mavlink.MAV_LANDED_STATE_UNDEFINED
         where = ", ".join(f"{v:.1f}" for v in p1)
@@ -441,6 +445,7 @@ class MavlinkVehicle:
         self.landed_state = mavlink.MAV_LANDED_STATE_ON_GROUND
         self.velocity = np.zeros(3)
         self.flight = None
+        self._state_changed()
         self.on_event("landed", {"t": self.t, "flight_time": flight_time, "position": self.position.tolist()})
         self.statustext(mavlink.MAV_SEVERITY_INFO, f"mission finished: flight time {flight_time:.2f} s")
         self.statustext(mavlink.MAV_SEVERITY_INFO, "landed, disarmed")
@@ -750,6 +755,7 @@ class MavlinkVehicle:
                 return A.MAV_RESULT_ACCEPTED
             self.armed = True
             self.on_event("armed", {"t": self.t})
+            self._state_changed()
             self.statustext(A.MAV_SEVERITY_INFO, "armed")
             if self._mode_is(PX4_SUB_AUTO_MISSION) and self.mission:
                 self._start_flight(self.current)
@@ -761,6 +767,7 @@ class MavlinkVehicle:
         self.armed = False
         self.flight = None
         self.statustext(A.MAV_SEVERITY_INFO, "disarmed")
+        self._state_changed()
         return A.MAV_RESULT_ACCEPTED
 
     def _set_mode(self, base: int, main: int, sub: int) -> int:
@@ -772,6 +779,7 @@ class MavlinkVehicle:
                 self.statustext(A.MAV_SEVERITY_WARNING, "mission mode refused: no mission")
                 return A.MAV_RESULT_DENIED
             self.mode = px4_custom_mode(main, sub)
+            self._state_changed()
             if self.armed:
                 return A.MAV_RESULT_ACCEPTED if self._start_flight(self.current) else A.MAV_RESULT_FAILED
             return A.MAV_RESULT_ACCEPTED
@@ -850,6 +858,11 @@ class MavlinkVehicle:
                                                  float(s[1]), float(s[0]), float(-s[2]), [1.0, 0.0, 0.0, 0.0],
                                                  0.0, 0.0, 0.0), link)
 
+    def _state_changed(self) -> None:
+        """Send heartbeat and landed state now: a fast simulation must not hide a change between beats."""
+        self._next.pop("heartbeat", None)
+        self._next.pop("status", None)
+
     def _telemetry(self, now: float) -> None:
         A = mavlink
         tb = int(self.t * 1000) & 0xFFFFFFFF
@@ -861,7 +874,7 @@ class MavlinkVehicle:
             status = (A.MAV_STATE_EMERGENCY if self.crashed else A.MAV_STATE_ACTIVE if self.armed
                       else A.MAV_STATE_STANDBY)
             self._send(self.mav.heartbeat_encode(A.MAV_TYPE_QUADROTOR, A.MAV_AUTOPILOT_PX4, base, self.mode, status))
-        if self._due("position", now, 0.1):
+        if self._due("position", now, max(0.02, 0.1 / self.speedup)):  # ~10 Hz of simulated time, 50 Hz at most
             lat, lon, alt = self._enu_to_geodetic(self.position[None, :], self.origin)
             v = self.velocity
             self._send(self.mav.global_position_int_encode(

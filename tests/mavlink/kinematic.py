@@ -16,6 +16,7 @@ import numpy as np
 @dataclass(frozen=True)
 class QuadrotorParams:
     max_speed: float = 50.0
+    dt: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -29,7 +30,8 @@ class Waypoint:
 
 
 class Flight:
-    def __init__(self, params, start, waypoints, speed, dt=0.02):
+    def __init__(self, params, start, waypoints, speed, dt=None):
+        dt = params.dt if dt is None else dt
         self.params = params
         self.position = np.asarray(start, float).copy()
         self.velocity = np.zeros(3)
@@ -48,6 +50,9 @@ class Flight:
     def done(self) -> bool:
         return self.current >= len(self.waypoints)
 
+    def set_speed(self, speed):
+        self.speed = float(speed)
+
     def replace_waypoints(self, waypoints, current=0):
         self.waypoints = list(waypoints)
         self.current = int(current)
@@ -59,7 +64,8 @@ class Flight:
                 self.velocity = np.zeros(3)
                 return
             wp = self.waypoints[self.current]
-            self.yaw_deg = float(wp.yaw_deg)
+            if wp.yaw_deg == wp.yaw_deg:  # NaN keeps the heading
+                self.yaw_deg = float(wp.yaw_deg)
             target = np.asarray(wp.position, float)
             d = target - self.position
             dist = float(np.linalg.norm(d))
