@@ -37,6 +37,7 @@ when there is no scene); the vehicle stands at ``start`` until it flies.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import os
@@ -213,6 +214,20 @@ def _mission_id(items: list) -> int:
     return zlib.crc32(data) & 0xFFFFFFFF
 
 
+def _face_next(wps: list, position, yaw_deg: float) -> list:
+    """PX4's MIS_YAWMODE = 1: each waypoint faces along the leg that reaches it (take-off and landing keep it)."""
+    out = []
+    prev = np.asarray(position, float)
+    yaw = float(yaw_deg)
+    for w in wps:
+        d = np.asarray(w.position, float) - prev
+        if w.kind == "waypoint" and math.hypot(d[0], d[1]) > 1e-6:
+            yaw = math.degrees(math.atan2(d[0], d[1])) % 360.0
+        out.append(dataclasses.replace(w, yaw_deg=yaw))
+        prev = np.asarray(w.position, float)
+    return out
+
+
 class MavlinkVehicle:
     """The SITL quadrotor behind a MAVLink face.
 
@@ -279,8 +294,11 @@ class MavlinkVehicle:
         self.body_radius = float(body_radius)
         self.on_event = on_event or (lambda kind, data: None)
         self.px4_params = {"MIS_YAWMODE": (int(yaw_mode), _PARAM_INT32),
-                           "NAV_ACC_RAD": (2.0, _PARAM_REAL32)}
+                           # The project's default acceptance radius (PX4's default is 2 m).
+                           "NAV_ACC_RAD": (float(scene.vehicle.acceptance_radius) if scene is not None else 0.3,
+                                           _PARAM_REAL32)}
 
+        self._warm_up()
         self.links = [_Link(parse_endpoint(u), bind_host) for u in outs]
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=mavlink.MAV_COMP_ID_AUTOPILOT1)
 
@@ -307,6 +325,12 @@ class MavlinkVehicle:
         self.t0_offset = 0.0               # sim time at which the current Flight began
         self._wall0 = None
         self._next = {}
+
+    def _warm_up(self) -> None:
+        """Step a throw-away flight once, so that a compiling simulator does it before the link is up."""
+        W = self._sim.Waypoint
+        f = self._sim.Flight(self.params, self.start, [W(kind="takeoff", position=self.start + [0, 0, 1.0])], 1.0)
+        f.step(2)
 
     # ------------------------------------------------------------------ I/O
 
@@ -362,11 +386,15 @@ class MavlinkVehicle:
             self.velocity = np.zeros(3)
             return
         dt = float(self.flight.params.dt) if hasattr(self.flight.params, "dt") else float(self.flight.dt)
+        budget_end = time.monotonic() + 0.02  # keep the link served: at most 20 ms of simulation per turn
         while self.flight.t + self.t0_offset + dt <= t_target and not self.crashed:
+            if time.monotonic() > budget_end:
+                break  # behind the wall clock: the simulated clock lags, and catches up next turns
             # Chunks of at most 0.25 s simulated: the crash check looks at each chunk's straight segment.
             n = max(1, min(int((t_target - self.flight.t - self.t0_offset) / dt), int(0.25 / dt)))
             before = np.asarray(self.flight.position, float).copy()
             self.flight.step(n)
+            self.t = self.flight.t + self.t0_offset
             self._sync_state()
             self._check_crash(before, self.position)
             self._report_reached()
@@ -377,7 +405,8 @@ class MavlinkVehicle:
                     self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
                     self.statustext(mavlink.MAV_SEVERITY_INFO, "mission finished: holding")
                 break
-        self.t = max(self.t, self.flight.t + self.t0_offset if self.flight is not None else t_target)
+        if self.flight is not None:
+            self.t = self.flight.t + self.t0_offset
 
     def _sync_state(self) -> None:
         f = self.flight
@@ -429,12 +458,13 @@ class MavlinkVehicle:
             if k >= len(self.plan.wp_seq):
                 continue
             for seq in [self.plan.wp_seq[k], *self.plan.after.get(k, [])]:
-                self._item_reached(seq)
+                self._item_reached(seq, float(t) + self.t0_offset)
         self.reached_seen = len(reached)
 
-    def _item_reached(self, seq: int) -> None:
-        self.reached_log.append((seq, self.t))
-        self.on_event("reached", {"seq": seq, "t": self.t})
+    def _item_reached(self, seq: int, t: float | None = None) -> None:
+        t = self.t if t is None else t
+        self.reached_log.append((seq, t))
+        self.on_event("reached", {"seq": seq, "t": t})
         self._send(self.mav.mission_item_reached_encode(seq))
         self.current = min(seq + 1, max(len(self.mission) - 1, 0))
         self._send_mission_current()
@@ -456,6 +486,7 @@ class MavlinkVehicle:
         """Interpret stored items with the project's reader (`waypoints_from_items`)."""
         from missionplan.export.items import MavItem
         from missionplan.export.read import waypoints_from_items
+        from missionplan.flight import flightplan_waypoints
 
         mav_items = []
         for fr, cmd, ac, p1, p2, p3, p4, x, y, z in items:
@@ -464,42 +495,19 @@ class MavlinkVehicle:
             else:
                 mav_items.append(MavItem(cmd, fr, (p1, p2, p3, p4), float(x), float(y), z, bool(ac)))
         fp = waypoints_from_items(mav_items, self.home, self.origin)
-        follow_yaw = int(self.px4_params["MIS_YAWMODE"][0]) == 0
-        default_acc = float(self.px4_params["NAV_ACC_RAD"][0])
-        W = self._sim.Waypoint
-        wps, seqs = [], []
-        prev = self.position.copy()
-        prev_yaw = self.yaw_deg
-
-        def heading(a, b, fallback):
-            d = np.asarray(b, float) - np.asarray(a, float)
-            if math.hypot(d[0], d[1]) < 1e-6:
-                return fallback
-            return math.degrees(math.atan2(d[0], d[1])) % 360.0
-
+        if fp.speed is None and self.scene is None:
+            fp = dataclasses.replace(fp, speed=self.default_speed)
+        # The same waypoints as plain `missionplan fly --sitl` flies from this file.
+        _, wps, _ = flightplan_waypoints(fp, self.scene, acceptance=float(self.px4_params["NAV_ACC_RAD"][0]))
+        if int(self.px4_params["MIS_YAWMODE"][0]) != 0:
+            wps = _face_next(wps, self.position, self.yaw_deg)
         nav_seq = [k for k, it in enumerate(mav_items) if it.command in (16, 21, 22)]
-        takeoff_seq = next((k for k in nav_seq if mav_items[k].command == 22), None)
-        land_seq = next((k for k in nav_seq if mav_items[k].command == 21), None)
+        seqs = []
         if fp.takeoff is not None:
-            yaw = fp.takeoff_yaw if follow_yaw and math.isfinite(fp.takeoff_yaw) else prev_yaw
-            top = np.array([prev[0], prev[1], fp.takeoff[2]])
-            wps.append(W(kind="takeoff", position=top, yaw_deg=yaw, stop=False, hold=0.0, acceptance=default_acc))
-            seqs.append(takeoff_seq)
-            prev, prev_yaw = top, yaw
-        for i, p in enumerate(fp.positions):
-            nxt = heading(prev, p, prev_yaw)
-            yaw = float(fp.yaw[i]) if follow_yaw and math.isfinite(fp.yaw[i]) else nxt
-            acc = float(fp.acceptance[i]) if math.isfinite(fp.acceptance[i]) else default_acc
-            hold = float(fp.hold[i])
-            wps.append(W(kind="waypoint", position=np.asarray(p, float), yaw_deg=yaw, stop=hold > 0,
-                         hold=hold, acceptance=acc))
-            seqs.append(int(fp.item_index[i]))
-            prev, prev_yaw = p, yaw
+            seqs.append(next(k for k in nav_seq if mav_items[k].command == 22))
+        seqs += [int(k) for k in fp.item_index]
         if fp.land is not None:
-            yaw = fp.land_yaw if follow_yaw and math.isfinite(fp.land_yaw) else prev_yaw
-            wps.append(W(kind="land", position=np.asarray(fp.land, float), yaw_deg=yaw, stop=True, hold=0.0,
-                         acceptance=default_acc))
-            seqs.append(land_seq)
+            seqs.append(next(k for k in nav_seq if mav_items[k].command == 21))
         # Items that are not flown (actions, unknown commands) run right after the waypoint before them.
         order = sorted(range(len(seqs)), key=lambda k: seqs[k])
         flown = set(seqs)
