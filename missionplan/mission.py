@@ -15,7 +15,7 @@ import numpy as np
 
 from .scene import Camera, Origin
 
-__all__ = ["Mission", "compass_heading"]
+__all__ = ["Mission", "compass_heading", "facing_yaw", "auto_gimbal_pitch", "from_plan"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,3 +97,88 @@ def compass_heading(vectors) -> np.ndarray:
     """
     v = np.atleast_2d(np.asarray(vectors, float))
     return np.mod(np.degrees(np.arctan2(v[:, 0], v[:, 1])), 360.0)
+
+
+def facing_yaw(scene, indices=None) -> np.ndarray:
+    """Compass degrees from each inspection point towards its nearest obstacle surface point.
+
+    NaN where the scene has no obstacles.
+    """
+    from .polytope import closest_points
+
+    pts = scene.points if indices is None else scene.points[np.asarray(indices)]
+    nearest, best = _nearest_surface(scene, pts, closest_points)
+    if nearest is None:
+        return np.full(len(pts), np.nan)
+    return compass_heading(nearest - pts)
+
+
+def _nearest_surface(scene, pts, closest_points):
+    if not scene.obstacles:
+        return None, None
+    best = np.full(len(pts), np.inf)
+    nearest = np.zeros_like(pts)
+    for obs in scene.obstacles:
+        c, d = closest_points(pts, obs.polytope)
+        better = d < best
+        best[better] = d[better]
+        nearest[better] = c[better]
+    return nearest, best
+
+
+def auto_gimbal_pitch(scene, indices) -> np.ndarray:
+    """Degrees (0 level, -90 down) aiming from each point at its nearest obstacle point."""
+    from .polytope import closest_points
+
+    pts = scene.points[np.asarray(indices)]
+    nearest, _ = _nearest_surface(scene, pts, closest_points)
+    if nearest is None:
+        return np.zeros(len(pts))
+    v = nearest - pts
+    return np.degrees(np.arctan2(v[:, 2], np.linalg.norm(v[:, :2], axis=1)))
+
+
+def from_plan(plan) -> Mission:
+    """The mission that flies a plan: take-off, its path, landing at ``start``.
+
+    Yaw: an inspection point's own ``yaw`` if the scene gives one, else
+    facing the nearest obstacle surface; in transit, the heading of the leg
+    arriving at the waypoint (the previous heading on vertical legs).
+    """
+    scene = plan.scene
+    positions = np.asarray(plan.path[1:], float)
+    point = np.asarray(plan.path_point[1:], int)
+    stop = point >= 0
+    legs = np.diff(np.asarray(plan.path, float), axis=0)
+    yaw = compass_heading(legs)
+    flat = np.linalg.norm(legs[:, :2], axis=1) < 1e-6
+    for i in np.flatnonzero(flat):  # vertical legs keep the heading before them
+        yaw[i] = yaw[i - 1] if i else 0.0
+    idx = point[stop]
+    wanted = scene.yaw[idx]
+    facing = facing_yaw(scene, idx)
+    stop_yaw = np.where(np.isfinite(wanted), wanted, np.where(np.isfinite(facing), facing, yaw[stop]))
+    yaw[stop] = np.mod(stop_yaw, 360.0)
+    v = scene.vehicle
+    gimbal = None
+    if scene.camera is not None:
+        gimbal = np.full(len(positions), np.nan)
+        pitch = scene.camera.gimbal_pitch
+        gimbal[stop] = auto_gimbal_pitch(scene, idx) if pitch is None else pitch
+    names = tuple(scene.point_names[p] if p >= 0 else "" for p in point)
+    return Mission(
+        name=scene.name,
+        origin=scene.origin,
+        start=np.asarray(scene.start, float),
+        takeoff_height=float(scene.takeoff_height),
+        speed=float(v.max_speed),
+        positions=positions,
+        yaw=np.round(yaw, 6),
+        stop=stop,
+        hold=np.where(stop, v.hold_time, 0.0),
+        acceptance=np.full(len(positions), v.acceptance_radius),
+        point=point,
+        point_names=names,
+        gimbal_pitch=gimbal,
+        camera=scene.camera,
+    )

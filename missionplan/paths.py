@@ -153,7 +153,8 @@ def tighten(
     *,
     fixed: list[np.ndarray] | None = None,
     rounds: int = 12,
-) -> list[np.ndarray]:
+    return_kept: bool = False,
+):
     """Pull the free interior vertices of polylines taut, keeping every segment clear.
 
     Each round moves every other interior vertex part of the way to the
@@ -166,6 +167,9 @@ def tighten(
     ----------
     fixed : list of (k_i,) bool, optional
         Vertices that must not move (inspection points); the ends never move.
+    return_kept : bool
+        Also return, per polyline, the indices of the input vertices kept
+        (vertices left collinear with their neighbours are dropped).
     """
     lines = [np.array(p, float) for p in polylines]
     if fixed is None:
@@ -210,13 +214,15 @@ def tighten(
         if total < 1e-4:
             break
     # Drop vertices that became collinear with their neighbours.
-    return [_drop_collinear(p, f) for p, f in zip(lines, fixed)]
+    kept = [_drop_collinear(p, f) for p, f in zip(lines, fixed)]
+    out = [p[k] for p, k in zip(lines, kept)]
+    return (out, kept) if return_kept else out
 
 
 def _drop_collinear(p: np.ndarray, fixed: np.ndarray, tol: float = 1e-6) -> np.ndarray:
-    if len(p) < 3:
-        return p
     keep = np.ones(len(p), bool)
+    if len(p) < 3:
+        return np.flatnonzero(keep)
     a = p[:-2]
     b = p[1:-1]
     c = p[2:]
@@ -224,4 +230,4 @@ def _drop_collinear(p: np.ndarray, fixed: np.ndarray, tol: float = 1e-6) -> np.n
     keep[1:-1] = (detour > tol) | fixed[1:-1]
     # Removing a vertex between two removed ones is still safe: the segment
     # joining kept neighbours lies on the same straight line.
-    return p[keep]
+    return np.flatnonzero(keep)

@@ -241,14 +241,18 @@ def _connected_roadmap(scene, label, terminals, names, lower, upper, n, radius, 
     raise UnreachableError([names[i] for i in bad], knob, f"roadmap {label!r} after {DENSIFY_ROUNDS} densifications")
 
 
-def _smoothed_legs(scene, rm: Roadmap, clock, pairs=None) -> Legs:
-    """Shortest roadmap paths between all terminal pairs, each smoothed."""
+def _smoothed_legs(scene, rm: Roadmap, clock, subset=None, closure=None) -> Legs:
+    """Shortest roadmap paths between all pairs of ``subset`` terminals, each smoothed.
+
+    Indices in the returned :class:`Legs` are positions in ``subset``
+    (default: all terminals).
+    """
     t = time.perf_counter()
-    closure = shortest_path_closure(rm)
-    n = rm.n_terminals
-    if pairs is None:
-        pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
-    chains = [rm.nodes[chain(closure, a, b)] for a, b in pairs]
+    closure = closure or shortest_path_closure(rm)
+    sub = np.arange(rm.n_terminals) if subset is None else np.asarray(subset)
+    n = len(sub)
+    pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
+    chains = [rm.nodes[chain(closure, int(sub[a]), int(sub[b]))] for a, b in pairs]
     smooth = smooth_chains(chains, scene.obstacle_set, scene.vehicle.clearance)
     length = np.zeros((n, n))
     polylines = {}
@@ -275,10 +279,12 @@ def _zone_order(scene, zone: Zone, rng, clock, solver, say):
 def _hierarchical(scene, zones, rngs, clock, solver, say):
     views = []
     zone_paths = []  # per zone: polyline through its points in order, and vertex labels
+    zone_legs = []
     ends = []  # per zone: (entry point index, exit point index)
     for zone, rng in zip(zones, rngs):
         rm, legs, order = _zone_order(scene, zone, rng, clock, solver, say)
         views.append(RoadmapView(zone.label, rm.nodes, rm.edges, rm.n_terminals))
+        zone_legs.append(legs)
         pieces = [(legs.leg(a, b), zone.points[a], zone.points[b]) for a, b in zip(order, order[1:])]
         if pieces:
             pl, lab = _join(pieces)
@@ -286,28 +292,31 @@ def _hierarchical(scene, zones, rngs, clock, solver, say):
             pl, lab = scene.points[zone.points[order]], zone.points[order].copy()
         zone_paths.append((pl, lab))
         ends.append((int(zone.points[order[0]]), int(zone.points[order[-1]])))
-    # Step 3: the global roadmap over the depot and the zones' ends.
-    term_pts = [scene.depot]
-    term_lab = [-1]
-    term_names = ["start"]
-    forced = []
-    slot = {}  # global terminal -> (zone, "entry"/"exit")
-    for z, (a, b) in enumerate(ends):
-        ia = len(term_pts)
-        term_pts.append(scene.points[a]); term_lab.append(a); term_names.append(scene.point_names[a])
-        slot[ia] = (z, 0)
-        if b != a:
-            ib = len(term_pts)
-            term_pts.append(scene.points[b]); term_lab.append(b); term_names.append(scene.point_names[b])
-            slot[ib] = (z, 1)
-            forced.append((ia, ib))
+    # Step 3: the global roadmap. Its terminals are the depot and every
+    # inspection point (so the refinement below can ask for any leg); the
+    # global TSP itself sees only the depot and the zones' ends (eq. 16).
+    terminals = np.vstack([scene.depot[None], scene.points])
+    names = ["start", *scene.point_names]
     lower, upper = scene_region(scene)
     say("global roadmap")
-    grm = _connected_roadmap(scene, "global", np.array(term_pts), term_names, lower, upper,
+    grm = _connected_roadmap(scene, "global", terminals, names, lower, upper,
                              scene.planner.global_intermediate_points, scene.planner.global_edge_radius,
                              rngs[-1], clock, anchor=0, knob="planner.global_intermediate_points")
     views.append(RoadmapView("global", grm.nodes, grm.edges, grm.n_terminals))
-    glegs = _smoothed_legs(scene, grm, clock)
+    t = time.perf_counter()
+    gclosure = shortest_path_closure(grm)
+    clock.add("paths", t)
+    sub = [0]
+    forced = []
+    slot = {}  # position in sub -> (zone, 0 entry / 1 exit)
+    for z, (a, b) in enumerate(ends):
+        slot[len(sub)] = (z, 0)
+        sub.append(1 + a)
+        if b != a:
+            slot[len(sub)] = (z, 1)
+            forced.append((len(sub) - 1, len(sub)))
+            sub.append(1 + b)
+    glegs = _smoothed_legs(scene, grm, clock, subset=sub, closure=gclosure)
     t = time.perf_counter()
     say("global tour")
     tour = closed_tour(glegs.length, forced=forced, solver=solver)
@@ -315,18 +324,98 @@ def _hierarchical(scene, zones, rngs, clock, solver, say):
     # Step 4: insert the zone paths into the global tour.
     pieces = []
     forced_set = {frozenset(e) for e in forced}
+    sub_lab = np.asarray(sub) - 1
     for u, v in zip(tour, tour[1:]):
         if frozenset((u, v)) in forced_set:
-            z = slot[u][0]
-            pl, lab = zone_paths[z]
+            pl, lab = zone_paths[slot[u][0]]
             if slot[u][1] == 1:
                 pl, lab = pl[::-1], lab[::-1]
             pieces.append((pl, lab))
         else:
-            pieces.append((glegs.leg(u, v), term_lab[u], term_lab[v]))
+            pieces.append((glegs.leg(u, v), sub_lab[u], sub_lab[v]))
     # A zone of one point is visited by the global legs through it.
     path, labels = _join(pieces)
+    if scene.planner.refine:
+        say("refining the visiting order")
+        path, labels = _refine(scene, zones, zone_legs, grm, gclosure, path, labels, clock, solver)
     return path, labels, views
+
+
+#: Largest number of points the refinement re-orders in one LKH instance;
+#: longer tours are refined in overlapping windows of this size.
+REFINE_WINDOW = 250
+
+
+def _refine(scene, zones, zone_legs, grm, gclosure, path, labels, clock, solver):
+    """Re-order the hierarchical tour over all points at once, keep it if shorter.
+
+    The hierarchy fixes each zone's entry, exit and inner order before the
+    global tour is chosen (the sub-optimality the paper's Section 5 names).
+    Here LKH re-orders the points with leg lengths the plan already has: a
+    zone's smoothed legs between its own points, the global roadmap's
+    shortest paths between any two points. Up to :data:`REFINE_WINDOW`
+    points are ordered as one closed tour; longer tours are re-ordered in
+    overlapping windows with fixed ends. The new tour is built from the
+    same legs, tightened, and kept only if it is shorter.
+    """
+    t = time.perf_counter()
+    n = len(scene.points)
+    D = gclosure.length.copy()  # (1 + n, 1 + n), index 0 = depot
+    where = np.empty(n, int)
+    local = np.empty(n, int)
+    for z, zone in enumerate(zones):
+        where[zone.points] = z
+        local[zone.points] = np.arange(len(zone.points))
+        idx = 1 + zone.points
+        D[np.ix_(idx, idx)] = np.minimum(D[np.ix_(idx, idx)], zone_legs[z].length)
+    order = labels[labels >= 0]
+    seq = np.r_[0, 1 + order]
+    if not np.all(np.isfinite(D[np.ix_(seq, seq)])):
+        return path, labels
+    if n + 1 <= REFINE_WINDOW:
+        tour = closed_tour(D[np.ix_(seq, seq)], solver=solver)
+        new = seq[np.asarray(tour[:-1])]
+    else:
+        new = seq.copy()
+        step = REFINE_WINDOW // 2
+        for s0 in range(1, n + 1, step):
+            win = new[s0 : s0 + REFINE_WINDOW]
+            a = new[s0 - 1]
+            b = new[s0 + len(win)] if s0 + len(win) < len(new) else new[0]
+            nodes = np.r_[a, b, win]
+            sub = D[np.ix_(nodes, nodes)]
+            tour = closed_tour(sub, forced=[(0, 1)], solver=solver)
+            # Walk from a, away from b, through the window, to b.
+            tour = tour if tour[1] != 1 else tour[::-1]
+            new[s0 : s0 + len(win)] = nodes[np.asarray(tour[1:-2])]
+    clock.add("tsp", t)
+    before = float(D[seq, np.roll(seq, -1)].sum())
+    after = float(D[new, np.roll(new, -1)].sum())
+    if after >= before - 1e-9:
+        return path, labels
+    # Legs of the new order: a zone's own legs, else global roadmap legs.
+    t = time.perf_counter()
+    ring = np.r_[new, 0]
+    pieces, todo = [], []
+    for u, v in zip(ring, ring[1:]):
+        pu, pv = u - 1, v - 1
+        if u and v and where[pu] == where[pv]:
+            pieces.append((zone_legs[where[pu]].leg(local[pu], local[pv]), pu, pv))
+        else:
+            todo.append(len(pieces))
+            pieces.append((int(u), int(v)))
+    chains = [grm.nodes[chain(gclosure, *pieces[k])] for k in todo]
+    smooth = smooth_chains(chains, scene.obstacle_set, scene.vehicle.clearance)
+    for k, pl in zip(todo, smooth):
+        u, v = pieces[k]
+        pieces[k] = (pl, u - 1, v - 1)
+    new_path, new_labels = _join(pieces)
+    clock.add("paths", t)
+    old_t = _tighten_tour(scene, path, labels)
+    new_t = _tighten_tour(scene, new_path, new_labels)
+    if polyline_length(new_t[0]) < polyline_length(old_t[0]):
+        return new_t
+    return old_t
 
 
 def _flat(scene, zones, rngs, clock, solver, say):
@@ -389,14 +478,11 @@ def _join(pieces):
 def _tighten_tour(scene, path, labels):
     fixed = labels >= 0
     fixed[0] = fixed[-1] = True
-    out = tighten([path], scene.obstacle_set, scene.vehicle.clearance, fixed=[fixed])[0]
-    # Vertices only move or vanish; inspection points and ends never move.
-    key = {tuple(p): int(l) for p, l in zip(path[labels >= 0], labels[labels >= 0])}
-    lab = np.array([key.get(tuple(p), -1) for p in out])
-    return out, lab
+    out, kept = tighten([path], scene.obstacle_set, scene.vehicle.clearance, fixed=[fixed], return_kept=True)
+    return out[0], labels[kept[0]]
 
 
-def euclidean_tour_length(scene, *, runs: int = 2) -> float:
+def euclidean_tour_length(scene, *, runs: int = 1) -> float:
     """Obstacle-free Euclidean closed tour through the depot and every point (LKH).
 
     This ignores obstacles, so no mission visiting these points can be

@@ -108,6 +108,9 @@ class PlannerParams:
     seed : the same scene and seed give the same mission, byte for byte.
     cost : edge weight of the TSPs: ``"distance"`` (default), ``"time"``
         (trapezoidal speed profile) or ``"simulated"`` (the quadrotor model).
+    refine : after the hierarchical tour, re-order all points with LKH over
+        the legs already computed, and keep the result if shorter (beyond
+        the paper; ``false`` gives the paper's plain Algorithm 1).
     """
 
     intermediate_points: int = 1000
@@ -116,6 +119,7 @@ class PlannerParams:
     global_edge_radius: float = 12.0
     seed: int = 0
     cost: str = "distance"
+    refine: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -343,7 +347,7 @@ def _planner(raw) -> PlannerParams:
     p = P.mapping(raw, "planner", optional=True)
     P.check_keys(
         p,
-        ("intermediate_points", "edge_radius", "global_intermediate_points", "global_edge_radius", "seed", "cost"),
+        ("intermediate_points", "edge_radius", "global_intermediate_points", "global_edge_radius", "seed", "cost", "refine"),
         "planner",
     )
     kw: dict = {}
@@ -357,6 +361,8 @@ def _planner(raw) -> PlannerParams:
         kw["seed"] = P.integer(p["seed"], "planner.seed", minimum=0, maximum=2**63 - 1)
     if "cost" in p:
         kw["cost"] = P.choice(p["cost"], "planner.cost", ("distance", "time", "simulated"))
+    if "refine" in p:
+        kw["refine"] = P.boolean(p["refine"], "planner.refine")
     return PlannerParams(**kw)
 
 

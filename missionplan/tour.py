@@ -41,7 +41,7 @@ def integer_weights(D: np.ndarray, cap: int = WEIGHT_CAP) -> np.ndarray:
     return np.rint(D * scale).astype(np.int64)
 
 
-def lkh(W: np.ndarray, runs: int = 4) -> list:
+def lkh(W: np.ndarray, runs: int = 1) -> list:
     """LKH-3 (elkai) on an integer matrix; closed tour from node 0."""
     n = len(W)
     if n <= 3:

@@ -93,7 +93,7 @@ def _tour_traces(go, d: ViewData) -> list:
         step = max(1, int(np.ceil(len(moving) / DIRECTION_CONES)))
         pick = moving[step // 2 :: step]
         mid = tour[pick] + 0.5 * seg[pick]
-        size = min(0.015 * d.size, max(0.3, 0.4 * float(np.median(length[moving]))))
+        size = min(0.015 * d.size, max(0.5 * d.arrow, 0.3 * float(np.median(length[moving]))))
         traces.append(_cones(go, mid + 0.5 * size * seg[pick] / length[pick, None], seg[pick], size, "#222222",
                              name="tour direction", legendgroup="tour", showlegend=False))
     return traces
@@ -103,7 +103,7 @@ def _yaw_traces(go, d: ViewData) -> list:
     known = np.flatnonzero(np.isfinite(d.yaw))
     if not len(known):
         return []
-    length = max(0.3, 0.025 * d.size)
+    length = d.arrow
     vec = yaw_vectors(d.yaw[known])
     tips = d.points[known] + length * vec
     return [

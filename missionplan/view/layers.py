@@ -111,7 +111,10 @@ class ViewData:
         Zone region boxes of the plan.
     roadmaps : tuple of RoadmapLayer
     size : float
-        Diagonal of the scene's bounding box, metres (for arrow lengths).
+        Diagonal of the scene's bounding box, metres.
+    arrow : float
+        Length of the yaw arrows, metres: twice the clearance (at least
+        0.5 m), at most 2.5 % of ``size``; marks stay local on large scenes.
     """
 
     title: str
@@ -125,6 +128,7 @@ class ViewData:
     regions: tuple
     roadmaps: tuple
     size: float
+    arrow: float
 
 
 def scene_extent(scene) -> tuple[np.ndarray, np.ndarray]:
@@ -376,6 +380,7 @@ def view_data(scene, plan=None, mission=None, *, edge_budget: int = ROADMAP_EDGE
             edges = decimate_edges(np.asarray(r.edges, np.int64), share)
             layers.append(RoadmapLayer(str(r.label), np.asarray(r.nodes, float).reshape(-1, 3), edges, m))
     lo, hi = scene_extent(scene)
+    size = float(np.linalg.norm(hi - lo)) or 1.0
     return ViewData(
         title=str(scene.name),
         meshes=tuple(_merge(scene, lab, idx) for lab, idx in _zone_groups(scene, plan)),
@@ -387,5 +392,6 @@ def view_data(scene, plan=None, mission=None, *, edge_budget: int = ROADMAP_EDGE
         tour=tour,
         regions=regions,
         roadmaps=tuple(layers),
-        size=float(np.linalg.norm(hi - lo)) or 1.0,
+        size=size,
+        arrow=min(0.025 * size, max(0.5, 2.0 * float(scene.vehicle.clearance))),
     )

@@ -62,7 +62,7 @@ def png_bytes(scene, plan=None, mission=None, *, width: int | None = None, heigh
         ax.scatter(*d.points.T, s=8, c="#d62728", depthshade=False, label="inspection points", zorder=3)
         known = np.flatnonzero(np.isfinite(d.yaw))
         if len(known) and len(known) <= 500:
-            v = yaw_vectors(d.yaw[known]) * max(0.3, 0.025 * d.size)
+            v = yaw_vectors(d.yaw[known]) * d.arrow
             ax.quiver(*d.points[known].T, *v.T, color="#d62728", linewidth=0.8, arrow_length_ratio=0.35, zorder=3)
     if d.tour is not None and len(d.tour) >= 2:
         t = d.tour

@@ -1,0 +1,79 @@
+"""The build report: what a plan is, in numbers (stdout text or one JSON object)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+__all__ = ["PlanReport", "plan_report"]
+
+
+@dataclass(frozen=True)
+class PlanReport:
+    """Numbers of one build; ``summary()`` for people, ``as_dict()`` for tools.
+
+    Lengths in metres, times in seconds.
+    """
+
+    scene: str
+    method: str
+    seed: int
+    zones: list
+    roadmap_nodes: int
+    roadmap_edges: int
+    tour_length: float
+    lower_bound: float
+    ratio: float
+    flight_time_estimate: float
+    waypoints: int
+    mission_items: int
+    timings: dict
+    outputs: list = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    def summary(self) -> str:
+        t = self.timings
+        lines = [
+            f"scene          {self.scene}  ({self.method}, seed {self.seed})",
+            f"zones          {len(self.zones)}: " + ", ".join(f"{z['label']} ({z['points']} pts)" for z in self.zones[:12])
+            + (" ..." if len(self.zones) > 12 else ""),
+            f"roadmaps       {self.roadmap_nodes} nodes, {self.roadmap_edges} edges",
+            f"tour length    {self.tour_length:.1f} m  (lower bound {self.lower_bound:.1f} m, ratio {self.ratio:.3f})",
+            f"flight time    {self.flight_time_estimate:.0f} s estimated at max_speed (stops and holds included)",
+            f"waypoints      {self.waypoints} ({self.mission_items} mission items)",
+            "planning       "
+            + ", ".join(f"{k} {t[k]:.2f} s" for k in ("graph", "paths", "tsp", "total") if k in t)
+            + (f"; lower bound {t['bound']:.2f} s" if "bound" in t else ""),
+        ]
+        lines += [f"wrote          {o}" for o in self.outputs]
+        return "\n".join(lines)
+
+
+def plan_report(plan, mission, n_items: int, outputs=()) -> PlanReport:
+    """Collect the report of a plan and the mission made from it."""
+    scene = plan.scene
+    v = scene.vehicle
+    stops = int(np.count_nonzero(mission.stop))
+    # Cruise at max_speed, plus the time to brake and re-accelerate at each
+    # stop (1 m/s^2 assumed) and the holds.
+    accel = 1.0
+    estimate = mission.length / v.max_speed + stops * (v.max_speed / accel + v.hold_time)
+    return PlanReport(
+        scene=scene.name,
+        method=plan.method,
+        seed=scene.planner.seed,
+        zones=[{"label": z.label, "points": int(len(z.points)), "obstacles": int(len(z.obstacles))} for z in plan.zones],
+        roadmap_nodes=int(sum(len(r.nodes) for r in plan.roadmaps)),
+        roadmap_edges=int(sum(len(r.edges) for r in plan.roadmaps)),
+        tour_length=round(float(plan.length), 3),
+        lower_bound=round(float(plan.lower_bound), 3),
+        ratio=round(float(plan.ratio), 4),
+        flight_time_estimate=round(float(estimate), 1),
+        waypoints=len(mission),
+        mission_items=int(n_items),
+        timings={k: round(float(x), 4) for k, x in plan.timings.items()},
+        outputs=[str(o) for o in outputs],
+    )
