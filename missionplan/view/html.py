@@ -14,10 +14,13 @@ import numpy as np
 
 from .layers import ViewData, segments_with_gaps, box_edges, view_data, yaw_vectors
 
-__all__ = ["DIV_ID", "DIRECTION_CONES", "figure", "html_page"]
+__all__ = ["DIV_ID", "DIRECTION_CONES", "LEGEND_ZONES", "figure", "html_page"]
 
 #: The plotly div's id (plotly picks a random one otherwise).
 DIV_ID = "missionplan-view"
+
+#: Zones listed one by one in the legend; beyond this, one entry toggles them all.
+LEGEND_ZONES = 12
 
 #: Direction cones along the tour: about this many, one every k segments.
 DIRECTION_CONES = 120
@@ -171,16 +174,22 @@ def figure(scene, plan=None, mission=None, *, data: ViewData | None = None):
 
     d = data if data is not None else view_data(scene, plan, mission)
     traces: list = []
+    grouped = len(d.meshes) > LEGEND_ZONES  # one legend entry for all zones: the legend stays short
     for n, m in enumerate(d.meshes):
+        if grouped:
+            name = f"obstacles ({len(d.meshes)} zones, {sum(len(x.names) for x in d.meshes)} obstacles)"
+        elif m.label in ("obstacles", "other obstacles"):
+            name = f"{m.label} ({len(m.names)})"
+        else:
+            name = f"zone {m.label} ({len(m.names)} obstacles)"
         traces.append(go.Mesh3d(
             **_xyz(m.vertices),
             i=m.triangles[:, 0].astype(np.int32), j=m.triangles[:, 1].astype(np.int32),
             k=m.triangles[:, 2].astype(np.int32),
-            name=f"zone {m.label} ({len(m.names)} obstacles)" if m.label not in ("obstacles", "other obstacles")
-            else f"{m.label} ({len(m.names)})",
-            color=_ZONE_COLOURS[n % len(_ZONE_COLOURS)], opacity=1.0, flatshading=True, showlegend=True,
+            name=name, legendgroup="obstacles" if grouped else None, showlegend=not grouped or n == 0,
+            color=_ZONE_COLOURS[n % len(_ZONE_COLOURS)], opacity=1.0, flatshading=True,
             lighting={"ambient": 0.55, "diffuse": 0.7, "specular": 0.05}, lightposition={"x": 3e4, "y": 6e4, "z": 1e5},
-            hovertemplate=f"{m.label}<extra></extra>",
+            hovertemplate=f"zone {m.label}<extra></extra>",
         ))
     if d.regions:
         a = [box_edges(lo, hi) for _, lo, hi in d.regions]
