@@ -41,15 +41,27 @@ def integer_weights(D: np.ndarray, cap: int = WEIGHT_CAP) -> np.ndarray:
     return np.rint(D * scale).astype(np.int64)
 
 
-def lkh(W: np.ndarray, runs: int = 1) -> list:
-    """LKH-3 (elkai) on an integer matrix; closed tour from node 0."""
+def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 50) -> list:
+    """LKH-3 (elkai) on an integer matrix; closed tour from node 0.
+
+    elkai's ``DistanceMatrix.solve_tsp`` fixes LKH's MAX_TRIALS to the
+    dimension; on our instances 50 trials give the same tours several
+    times faster, so the problem is handed to elkai's LKH entry point
+    directly with that parameter. LKH's own fixed seed keeps it deterministic.
+    """
     n = len(W)
     if n <= 3:
         return brute_force(W)
-    import elkai
+    from elkai import _elkai
 
-    tour = elkai.DistanceMatrix(W.tolist()).solve_tsp(runs=runs)
-    return [int(v) for v in tour]
+    W = np.asarray(W, np.int64)
+    kind = "TSP" if np.array_equal(W, W.T) else "ATSP"
+    body = "\n".join(" ".join(map(str, row)) for row in W.tolist())
+    problem = (f"TYPE : {kind}\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
+               f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\n")
+    params = f"RUNS = {int(runs)}\nMAX_TRIALS = {min(n, int(max_trials))}\nPROBLEM_FILE = :stdin:\n"
+    tour = [int(v) - 1 for v in _elkai.solve_problem(params, problem)]
+    return tour + [tour[0]]
 
 
 def brute_force(W: np.ndarray) -> list:
