@@ -192,7 +192,7 @@ def test_max_items_splits_too():
 
 def test_point_out_of_range_is_named():
     """A point too far for one battery: SortieError naming it and the limit."""
-    s = line_scene(k=3, max_flight_time=30.0)
+    s = line_scene(k=3, max_flight_time=22.0)
     path, pp = tour_path(s, [0, 1, 2])
-    with pytest.raises(SortieError, match=r"'p2'.*max_flight_time 30 s"):
+    with pytest.raises(SortieError, match=r"'p1'.*max_flight_time 22 s"):
         split_sorties(path, pp, s, straight_leg(s))
