@@ -189,3 +189,35 @@ def test_cli_bad_input_exits_2(tiny_scene, tmp_path, case):
     res = CliRunner().invoke(app, ["check", str(out), "--scene", str(scene)])
     assert res.exit_code == 2, res.output
     assert "Traceback" not in res.output
+
+
+def test_planned_tiny_mission_passes_and_a_moved_waypoint_fails(tiny_scene, tmp_path):
+    """plan() + from_plan() on the tiny scene with camera and fence: MAVSDK imports the .plan,
+    check passes; the same file with one stop moved into the block fails, naming the leg."""
+    from missionplan.mission import from_plan
+    from missionplan.plan import plan
+
+    s = dataclasses.replace(tiny_scene, camera=Camera(trigger=True),
+                            geofence=Geofence(margin=3.0, max_altitude=10.0), _prepared={})
+    m = from_plan(plan(s))
+    out = tmp_path / "tiny.plan"
+    write_qgc_plan(m, out, fence=mission_fence(m, s))
+    mavsdk = pytest.importorskip("missionplan.export.mavsdk")
+    cmds = [it.command for it in mavsdk.mavsdk_import_plan(out)]
+    assert 1000 in cmds and 2000 in cmds  # gimbal and photo items survive MAVSDK's importer
+    report = check_mission(load_flight_plan(out, s.origin), s, fence=read_plan_fence(out))
+    assert report.passed, report.rows
+
+    doc = json.loads(out.read_text())
+    wps = [it for it in doc["mission"]["items"] if it["command"] == 16]
+    j = next(k for k in range(2, len(m)) if m.stop[k - 1])  # a stop, 1-based, not the first waypoint
+    from missionplan.geodesy import enu_to_geodetic
+
+    lat, lon, _ = enu_to_geodetic([[1.0, 1.0, 0.0]], s.origin)  # above the block's centre
+    wps[j - 1]["params"][4:6] = [float(lat[0]), float(lon[0])]
+    bad = tmp_path / "bad.plan"
+    bad.write_text(json.dumps(doc))
+    r = rows(check_mission(load_flight_plan(bad, s.origin), s, fence=read_plan_fence(bad)))["clearance"]
+    assert not r.passed
+    assert r.detail.startswith(f"leg {j + 1} of {len(m) + 2} (waypoint {j - 1} ")
+    assert f"waypoint {j} (1.00, 1.00, " in r.detail and "enters obstacle 'block'" in r.detail
