@@ -29,7 +29,7 @@ def load_mission_for(scene, path: Path):
     if scene.origin is None:
         raise MissionFileError(f"{path}: scene {scene.name!r} has no origin, so a geodetic mission file cannot be placed in it")
     flight = load_flight_plan(path, origin=scene.origin)
-    check_mission(scene, flight)
+    check_mission(scene, flight, label=str(path))
     return flight
 
 

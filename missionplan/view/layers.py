@@ -192,7 +192,7 @@ def _match_points(points: np.ndarray, pos: np.ndarray) -> np.ndarray:
     return out
 
 
-def check_mission(scene, mission) -> None:
+def check_mission(scene, mission, *, label: str | None = None) -> None:
     """Refuse a mission that does not belong to the scene.
 
     Parameters
@@ -200,6 +200,8 @@ def check_mission(scene, mission) -> None:
     scene : Scene
     mission : Mission or FlightPlan
         A FlightPlan must be read in the scene's frame (``origin=scene.origin``).
+    label : str, optional
+        How messages name the mission (e.g. its file); default its name.
 
     Raises
     ------
@@ -209,11 +211,12 @@ def check_mission(scene, mission) -> None:
         :data:`EXTENT_MARGIN` metres outside the scene's bounding box.
     """
     f = _flown(scene, mission)
+    name = label if label is not None else f.name
     start = np.asarray(scene.start, float)
     gap = float(np.linalg.norm(f.start - start))
     if not np.isfinite(gap) or gap > HOME_TOLERANCE:
         raise MissionFileError(
-            f"{f.name}: home {_fmt(f.start)} is {gap:.1f} m from the scene's start "
+            f"{name}: home {_fmt(f.start)} is {gap:.1f} m from the scene's start "
             f"{_fmt(start)} (more than {HOME_TOLERANCE:g} m): the mission does not belong to scene {scene.name!r}"
         )
     lo, hi = scene_extent(scene)
@@ -221,7 +224,7 @@ def check_mission(scene, mission) -> None:
     if len(out):
         p = f.polyline[int(out[0])]
         raise MissionFileError(
-            f"{f.name}: waypoint at {_fmt(p)} is more than {EXTENT_MARGIN:g} m outside scene "
+            f"{name}: waypoint at {_fmt(p)} is more than {EXTENT_MARGIN:g} m outside scene "
             f"{scene.name!r} (box {_fmt(lo)} to {_fmt(hi)}): the mission does not belong to it"
         )
 
