@@ -488,6 +488,11 @@ def _altitude_row(f: _Flown, scene, tol: float) -> CheckRow:
             notes.append(f"waypoint {top + 1} is {rel[top]:.2f} m above start, above geofence.max_altitude {ceiling:g} m")
         else:
             notes.append(f"highest {rel[top]:.2f} m above start, limit geofence.max_altitude {ceiling:g} m")
+        if f.has_takeoff:
+            climb = float(f.polyline[1, 2] - scene.start[2])
+            if climb > ceiling + tol:
+                ok = False
+                notes.append(f"the take-off climbs to {climb:.2f} m, above geofence.max_altitude {ceiling:g} m")
     else:
         notes.append(f"highest {rel[top]:.2f} m above start (the scene sets no geofence.max_altitude)")
     if scene.ground is not None:
