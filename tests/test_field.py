@@ -196,3 +196,35 @@ def test_point_out_of_range_is_named():
     path, pp = tour_path(s, [0, 1, 2])
     with pytest.raises(SortieError, match=r"'p1'.*max_flight_time 22 s"):
         split_sorties(path, pp, s, straight_leg(s))
+
+
+def test_planned_tiny_tour_split_in_sorties_passes_check(tiny_scene):
+    """The planned tiny tour on a battery of 90 % of its time: several sorties, each a
+    Mission that check passes (legs clear, within the battery, by the same estimate)."""
+    from missionplan.mission import from_plan
+    from missionplan.plan import plan
+    from missionplan.polytope import segments_clearance_ok
+
+    p = plan(tiny_scene)
+    path, pp = np.asarray(p.path), np.asarray(p.path_point)
+    T = estimate_flight_time(np.vstack([tiny_scene.start, path, tiny_scene.start]),
+                             np.r_[False, pp >= 0, False], tiny_scene.vehicle)
+    s = dataclasses.replace(tiny_scene, vehicle=dataclasses.replace(tiny_scene.vehicle, max_flight_time=0.9 * T),
+                            _prepared={})
+    where = {int(k): i for i, k in enumerate(pp) if k >= 0}
+
+    def leg(a, b):  # stand-in for the roadmap: straight when clear, else along the tour
+        pa = s.depot if a == DEPOT else s.points[a]
+        pb = s.depot if b == DEPOT else s.points[b]
+        if segments_clearance_ok(s.obstacle_set, pa[None], pb[None], s.vehicle.clearance)[0]:
+            return np.array([pa, pb])
+        return path[: where[b] + 1] if a == DEPOT else path[where[a]:]
+
+    sorties = split_sorties(path, pp, s, leg)
+    assert len(sorties) >= 2
+    assert sorted(np.concatenate([x.order for x in sorties]).tolist()) == list(range(len(s.points)))
+    for x in sorties:
+        sub = dataclasses.replace(p, scene=s, path=x.path, path_point=x.path_point, order=x.order)
+        report = check_mission(from_plan(sub), s)
+        assert report.passed, report.rows
+        assert report.flight_time == pytest.approx(x.time)
