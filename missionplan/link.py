@@ -546,9 +546,12 @@ def import_plan_items(path, mission_raw) -> tuple[list, tuple]:
     except Exception as exc:
         raise MissionFileError(f"{path}: MAVSDK cannot import this plan ({exc})") from None
     items = list(data.mission_items)
-    if len(items) != len(ours):
+    # For an ArduPilot vehicle MAVSDK's importer puts the home position in front as item 0
+    # (ArduPilot's convention); it stays in the upload, and the check skips it.
+    extra = 1 if len(items) == len(ours) + 1 and items[0].command == 16 else 0
+    if len(items) - extra != len(ours):
         raise MissionFileError(f"{path}: MAVSDK read {len(items)} items, the plan has {len(ours)}")
-    for k, (a, b) in enumerate(zip(items, ours)):
+    for k, (a, b) in enumerate(zip(items[extra:], ours)):
         if b.frame in _POSITIONAL_FRAMES and (abs(a.x - round(b.x * 1e7)) > 1 or abs(a.y - round(b.y * 1e7)) > 1):
             raise MissionFileError(f"{path}: item {k}: MAVSDK read latitude/longitude {a.x * 1e-7:.7f}, "
                                    f"{a.y * 1e-7:.7f}, the plan says {b.x:.7f}, {b.y:.7f}")

@@ -1,0 +1,114 @@
+"""missionplan.link (MAVSDK) against the SITL vehicle in this process, and against silent peers."""
+
+from __future__ import annotations
+
+import os
+import socket
+import threading
+import time
+
+import pytest
+
+from missionplan.errors import LinkError
+from missionplan.link import VehicleLink, compare_items, fly_mission, item_tuple, upload_mission
+from tests.mavlink.common import HOME, free_port, start_vehicle_thread, wait_until, write_small_plan
+
+pytestmark = pytest.mark.timeout(90)
+
+
+@pytest.fixture
+def vehicle_link(tmp_path, request):
+    yaw_mode = getattr(request, "param", 0)
+    port = free_port()
+    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{port}"], speedup=20, yaw_mode=yaw_mode)
+    link = VehicleLink(f"udpin://127.0.0.1:{port}", timeout=8)
+    link.open()
+    yield v, link, write_small_plan(tmp_path)
+    link.close()
+    stop.set()
+    v._thread.join(5)
+
+
+def test_round_trip_identical_and_flight_in_order(vehicle_link):
+    """Upload, download (identical item by item), arm, start: every item reached in order, landed at home."""
+    v, link, plan = vehicle_link
+    items, home = link.import_plan(plan)
+    rep = fly_mission(link, items, home=home, flight_timeout=60)
+    assert rep.upload.verified and rep.upload.warnings == []
+    assert rep.outcome == "landed"
+    assert rep.reached == list(range(len(items))) and rep.in_order
+    assert rep.landing_offset_m < 0.1
+    assert [s for s, _ in v.reached_log] == list(range(len(items)))
+    assert rep.vehicle_flight_time_s is not None and rep.vehicle_flight_time_s > 0
+    assert [item_tuple(a) for a in link.download()] == [item_tuple(a) for a in items] or \
+        compare_items(items, link.download()) == []
+
+
+@pytest.mark.parametrize("vehicle_link", [1], indirect=True)
+def test_yaw_mode_warning_and_set(vehicle_link):
+    """MIS_YAWMODE = 1 gives a warning naming --set-yaw-mode; with it the parameter becomes 0."""
+    v, link, plan = vehicle_link
+    items, home = link.import_plan(plan)
+    rep = upload_mission(link, items)
+    assert rep.yaw_mode == 1 and any("--set-yaw-mode" in w for w in rep.warnings)
+    rep = upload_mission(link, items, set_yaw_mode=True)
+    assert rep.yaw_mode == 0 and rep.yaw_mode_set and rep.warnings == []
+    assert v.px4_params["MIS_YAWMODE"][0] == 0
+
+
+def test_second_upload_while_flying(vehicle_link, tmp_path):
+    """A new mission uploaded during a flight is accepted whole, replaces the old one, and is flown to the end."""
+    v, link, plan = vehicle_link
+    items, home = link.import_plan(plan)
+    upload_mission(link, items)
+    v.speedup = 2.0  # slow enough to upload mid-flight
+    done = {}
+    th = threading.Thread(target=lambda: done.update(r=link.fly(len(items), home=home, timeout=60)), daemon=True)
+    th.start()
+    assert wait_until(lambda: v.current >= 3, 30)
+    second = list(items)
+    second[3].param4 = 45.0  # a different yaw at a waypoint not yet reached: the vehicle's copy must show it
+    second[4].param4 = 135.0
+    v.speedup = 20.0
+    link.upload(second)
+    assert compare_items(second, link.download()) == []
+    th.join(60)
+    assert done["r"]["outcome"] == "landed"
+    seqs = [s for s, _ in v.reached_log]
+    assert seqs[-1] == len(items) - 1 and seqs == sorted(seqs)
+
+
+def test_no_vehicle_is_a_clear_timeout():
+    """Nothing on the port: LinkError naming the URL and the wait, not a hang."""
+    port = free_port()
+    with pytest.raises(LinkError, match=r"no MAVLink autopilot heard within 1.5 s"):
+        VehicleLink(f"udpin://127.0.0.1:{port}", timeout=1.5).open()
+
+
+def test_vehicle_that_never_answers_the_mission_protocol(tmp_path):
+    """A heartbeat-only vehicle: the upload fails with a clear LinkError within a bounded time."""
+    os.environ.setdefault("MAVLINK20", "1")
+    from pymavlink.dialects.v20 import common as mavlink
+
+    port = free_port()
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    stop = threading.Event()
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+
+    def beat():
+        while not stop.is_set():
+            msg = mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 3)
+            sock.sendto(msg.pack(mav), ("127.0.0.1", port))
+            time.sleep(0.2)
+
+    th = threading.Thread(target=beat, daemon=True)
+    th.start()
+    try:
+        with VehicleLink(f"udpin://127.0.0.1:{port}", timeout=3) as link:
+            items, _ = link.import_plan(write_small_plan(tmp_path))
+            with pytest.raises(LinkError, match="mission upload"):
+                link.upload(items, timeout=8)
+    finally:
+        stop.set()
+        th.join(2)
+        sock.close()
