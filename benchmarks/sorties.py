@@ -9,9 +9,10 @@ legs below included) and the leg calls.
 
 Return and re-entry legs: until the build command supplies its roadmap leg
 planner, this script uses the straight segment when it keeps clearance
-(exact check), else the tour's own path back to the depot (clear by
+(exact check), else the shorter way along the tour's own path (clear by
 construction, longer). That is an upper bound on what roadmap legs give.
 
+Usage: ``python benchmarks/sorties.py [PYLONS ...]`` (default 6 24 48).
 Prints a table and writes ``benchmarks/results/sorties.csv``.
 """
 
@@ -28,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from missionplan.examples import bridge  # noqa: E402
-from missionplan.field import DEPOT, estimate_flight_time, split_sorties  # noqa: E402
+from missionplan.field import DEPOT, SortieError, estimate_flight_time, split_sorties  # noqa: E402
 from missionplan.plan import plan  # noqa: E402
 from missionplan.polytope import segments_clearance_ok  # noqa: E402
 from missionplan.scene import parse_scene  # noqa: E402
@@ -49,16 +50,18 @@ def fallback_leg(p):
         pa, pb = pos(a), pos(b)
         if segments_clearance_ok(scene.obstacle_set, pa[None], pb[None], scene.vehicle.clearance)[0]:
             return np.array([pa, pb])
-        if a == DEPOT:  # re-entry: the tour from the depot up to b
-            return path[: where[b] + 1]
-        return path[where[a] :]  # return: the tour on from a to the depot
+        x = where[b] if a == DEPOT else where[a]
+        forward, backward = path[: x + 1], path[x:][::-1]  # depot -> x along the tour, either way round
+        best = min((forward, backward), key=lambda q: float(np.linalg.norm(np.diff(q, axis=0), axis=1).sum()))
+        return best if a == DEPOT else best[::-1]
 
     return leg, calls
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    counts = [int(a) for a in (sys.argv[1:] if argv is None else argv)] or [6, 24, 48]
     rows = []
-    for pylons in (6, 24, 48):
+    for pylons in counts:
         scene = parse_scene(bridge(n_pylons=pylons))
         t0 = time.perf_counter()
         p = plan(scene)
@@ -73,7 +76,11 @@ def main() -> int:
             s = dataclasses.replace(scene, vehicle=v, _prepared=scene._prepared)
             leg, calls = fallback_leg(dataclasses.replace(p, scene=s))
             t1 = time.perf_counter()
-            sorties = split_sorties(p.path, p.path_point, s, leg)
+            try:
+                sorties = split_sorties(p.path, p.path_point, s, leg)
+            except SortieError as exc:
+                print(f"{pylons} pylons, battery T/{parts}: {exc}", flush=True)
+                continue
             wall = time.perf_counter() - t1
             total = sum(x.time for x in sorties)
             rows.append({
