@@ -1,0 +1,97 @@
+"""Bridge scaling benchmark beside the paper's figures (Section 4).
+
+Bridge layouts from ``missionplan.examples.bridge`` with 2 to 48 pylons (30
+points each), planned hierarchically and flat (flat up to 12 pylons unless
+``--all``). Each case runs in its own subprocess so its peak memory
+(``resource.getrusage`` max RSS) is its own; the median of ``--repeat``
+runs is reported. Prints a table and writes ``benchmarks/results/paper.csv``.
+
+Usage::
+
+    python benchmarks/paper.py [--pylons 2 6 12] [--repeat 3] [--all]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parent / "results"
+PYLONS = (2, 3, 4, 5, 6, 12, 24, 48)
+FLAT_LIMIT = 12
+#: The paper's figures (Section 4, six-pylon bridge, 180 points).
+PAPER = {"hierarchical_s": 35.4, "flat_s": 4.9 * 3600, "ratio": 1.032, "length_m": 820.0}
+
+_CHILD = r"""
+import json, resource, sys
+from missionplan import examples
+from missionplan.plan import plan
+from missionplan.scene import parse_scene
+n, method = int(sys.argv[1]), sys.argv[2]
+p = plan(parse_scene(examples.bridge(n, 30)), method=method)
+t = p.timings
+print(json.dumps({"t_graph": t["graph"], "t_paths": t["paths"], "t_tsp": t["tsp"], "t_total": t["total"],
+                  "length": p.length, "lower_bound": p.lower_bound, "ratio": p.ratio,
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
+"""
+
+FIELDS = ("pylons", "points", "method", "t_graph", "t_paths", "t_tsp", "t_total", "length", "lower_bound",
+          "ratio", "peak_mb", "paper_t_total", "paper_ratio", "paper_length")
+
+
+def run_case(n: int, method: str) -> dict:
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(n), method], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def median_case(n: int, method: str, repeat: int) -> dict:
+    runs = [run_case(n, method) for _ in range(repeat)]
+    row = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    row.update(pylons=n, points=30 * n, method=method)
+    six = n == 6
+    row["paper_t_total"] = (PAPER["hierarchical_s"] if method == "hierarchical" else PAPER["flat_s"]) if six else ""
+    row["paper_ratio"] = PAPER["ratio"] if six else ""
+    row["paper_length"] = PAPER["length_m"] if six else ""
+    return row
+
+
+def _fmt(v) -> str:
+    if v == "":
+        return "-"
+    return f"{v:.3f}" if isinstance(v, float) else str(v)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pylons", type=int, nargs="+", default=list(PYLONS))
+    ap.add_argument("--repeat", type=int, default=1, help="runs per case; the median is reported")
+    ap.add_argument("--all", action="store_true", help=f"also run flat above {FLAT_LIMIT} pylons")
+    ap.add_argument("--out", type=Path, default=RESULTS / "paper.csv")
+    args = ap.parse_args(argv)
+    rows = []
+    head = "  ".join(f"{f:>13}" for f in FIELDS)
+    print(head)
+    for n in args.pylons:
+        for method in ("hierarchical", "flat"):
+            if method == "flat" and n > FLAT_LIMIT and not args.all:
+                continue
+            row = median_case(n, method, max(1, args.repeat))
+            rows.append(row)
+            print("  ".join(f"{_fmt(row[f]):>13}" for f in FIELDS), flush=True)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with open(args.out, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    print(f"paper (6 pylons, 180 points): hierarchical {PAPER['hierarchical_s']} s, flat {PAPER['flat_s'] / 3600:.1f} h, "
+          f"ratio {PAPER['ratio']}, length {PAPER['length_m']:.0f} m; wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
