@@ -182,6 +182,28 @@ class FlightReport:
         return "\n".join(lines)
 
 
+_LOG_ROUTED = False
+
+
+def _route_mavsdk_log() -> None:
+    """Send MAVSDK's console log to the ``missionplan.mavsdk`` logger (warnings and errors only shown)."""
+    global _LOG_ROUTED
+    if _LOG_ROUTED:
+        return
+    from mavsdk import LogLevel, log_subscribe
+
+    mlog = logging.getLogger("missionplan.mavsdk")
+    levels = {LogLevel.DEBUG: logging.DEBUG, LogLevel.INFO: logging.INFO, LogLevel.WARN: logging.WARNING,
+              LogLevel.ERROR: logging.ERROR}
+
+    def handler(level, message, file, line):
+        mlog.log(levels.get(level, logging.INFO), "%s", message)
+        return True  # no default console output
+
+    log_subscribe(handler)
+    _LOG_ROUTED = True
+
+
 def _result_text(result) -> str:
     name = getattr(result, "name", str(result))
     return {
@@ -239,6 +261,7 @@ class VehicleLink:
         from mavsdk.plugins.param import Param
         from mavsdk.plugins.telemetry import Telemetry
 
+        _route_mavsdk_log()
         t0 = time.monotonic()
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         try:

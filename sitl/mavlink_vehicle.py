@@ -470,7 +470,9 @@ class MavlinkVehicle:
         self._send_mission_current()
 
     def _finish(self) -> None:
-        flight_time = self.t - (self.flight_t0 or 0.0)
+        # Touchdown time as the simulator recorded it (not the end of the chunk it fell in).
+        end = self.flight.reached[-1][1] + self.t0_offset if self.flight.reached else self.t
+        flight_time = end - (self.flight_t0 or 0.0)
         self.armed = False
         self.landed_state = mavlink.MAV_LANDED_STATE_ON_GROUND
         self.velocity = np.zeros(3)
