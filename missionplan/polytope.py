@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linprog
-from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError, cKDTree
 
 __all__ = [
     "Polytope",
@@ -339,12 +339,62 @@ def _near_box(lo_pts: np.ndarray, hi_pts: np.ndarray, lo: np.ndarray, hi: np.nda
     return np.all(lo_pts <= hi + margin, axis=1) & np.all(hi_pts >= lo - margin, axis=1)
 
 
+#: Above this many obstacles, box overlaps come from a k-d tree, not a scan per obstacle.
+_TREE_FROM = 8
+
+
+def _overlaps(obstacles: "ObstacleSet", lo_q: np.ndarray, hi_q: np.ndarray, margin: float):
+    """Yield ``(obstacle index, query indices)`` for query boxes overlapping each obstacle's box.
+
+    Few obstacles: one vectorised scan per obstacle. Many: one k-d tree
+    query in the Chebyshev metric between box centres (a superset: the
+    largest half-extents bound the reach), filtered exactly, grouped by
+    obstacle; the work no longer grows with obstacles times queries.
+    """
+    n_obs = len(obstacles.polytopes)
+    if not len(lo_q) or not n_obs:
+        return
+    if n_obs <= _TREE_FROM:
+        for i in range(n_obs):
+            near = np.flatnonzero(_near_box(lo_q, hi_q, obstacles.lower[i], obstacles.upper[i], margin))
+            if len(near):
+                yield i, near
+        return
+    c_q = 0.5 * (lo_q + hi_q)
+    h_q = 0.5 * (hi_q - lo_q)
+    c_o = 0.5 * (obstacles.lower + obstacles.upper)
+    h_o = 0.5 * (obstacles.upper - obstacles.lower)
+    tree_o = cKDTree(c_o)
+    # Queries in buckets of similar size, so one long segment does not
+    # widen the search of all the short ones.
+    size = h_q.max(axis=1)
+    bucket = np.ceil(np.log2(size + 1.0)).astype(np.int64)
+    qs_all, os_all = [], []
+    for b in np.unique(bucket):
+        sel = np.flatnonzero(bucket == b)
+        reach = float(size[sel].max() + h_o.max() + margin) + 1e-9
+        pairs = cKDTree(c_q[sel]).sparse_distance_matrix(tree_o, reach, p=np.inf, output_type="ndarray")
+        qs_all.append(sel[pairs["i"].astype(np.int64)])
+        os_all.append(pairs["j"].astype(np.int64))
+    q = np.concatenate(qs_all)
+    o = np.concatenate(os_all)
+    keep = np.all(np.abs(c_q[q] - c_o[o]) <= h_q[q] + h_o[o] + margin, axis=1)
+    q, o = q[keep], o[keep]
+    order = np.lexsort((q, o))
+    q, o = q[order], o[order]
+    cuts = np.flatnonzero(np.diff(o)) + 1
+    for qs, os_ in zip(np.split(q, cuts), np.split(o, cuts)):
+        if len(qs):
+            yield int(os_[0]), qs
+
+
 def points_clearance_ok(obstacles: ObstacleSet, points, clearance: float) -> np.ndarray:
     """Whether each point is at least ``clearance`` from every obstacle (exact)."""
     x = np.atleast_2d(np.asarray(points, float))
     ok = np.ones(len(x), bool)
-    for i, poly in enumerate(obstacles.polytopes):
-        near = np.flatnonzero(_near_box(x, x, obstacles.lower[i], obstacles.upper[i], clearance))
+    for i, near in _overlaps(obstacles, x, x, clearance):
+        poly = obstacles.polytopes[i]
+        near = near[ok[near]]
         if not len(near):
             continue
         plane = (x[near] @ poly.A.T - poly.b).max(axis=1)
@@ -366,8 +416,8 @@ def segments_clearance_ok(obstacles: ObstacleSet, P, Q, clearance: float, chunk:
     ok = np.ones(len(P), bool)
     lo_s = np.minimum(P, Q)
     hi_s = np.maximum(P, Q)
-    for i, poly in enumerate(obstacles.polytopes):
-        near = np.flatnonzero(_near_box(lo_s, hi_s, obstacles.lower[i], obstacles.upper[i], clearance))
+    for i, near in _overlaps(obstacles, lo_s, hi_s, clearance):
+        poly = obstacles.polytopes[i]
         for start in range(0, len(near), chunk):
             idx = near[start : start + chunk]
             idx = idx[ok[idx]]

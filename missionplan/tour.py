@@ -41,13 +41,16 @@ def integer_weights(D: np.ndarray, cap: int = WEIGHT_CAP) -> np.ndarray:
     return np.rint(D * scale).astype(np.int64)
 
 
-def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 50) -> list:
+def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20) -> list:
     """LKH-3 (elkai) on an integer matrix; closed tour from node 0.
 
     elkai's ``DistanceMatrix.solve_tsp`` fixes LKH's MAX_TRIALS to the
-    dimension; on our instances 50 trials give the same tours several
-    times faster, so the problem is handed to elkai's LKH entry point
-    directly with that parameter. LKH's own fixed seed keeps it deterministic.
+    dimension; on our instances 20 trials give the same tours several times
+    faster (bridge, 181 nodes: about 0.2 s instead of 0.55 s, identical
+    tour), so the problem is handed to elkai's LKH entry point directly with
+    that parameter. (Turning LKH's subgradient ascent off as well is faster
+    still, but made the forced-edge global tour 12 % longer.) LKH's
+    own fixed seed keeps it deterministic.
     """
     n = len(W)
     if n <= 3:
@@ -59,7 +62,8 @@ def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 50) -> list:
     body = "\n".join(" ".join(map(str, row)) for row in W.tolist())
     problem = (f"TYPE : {kind}\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
                f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\n")
-    params = f"RUNS = {int(runs)}\nMAX_TRIALS = {min(n, int(max_trials))}\nPROBLEM_FILE = :stdin:\n"
+    params = (f"RUNS = {int(runs)}\nMAX_TRIALS = {min(n, int(max_trials))}\n"
+              "PROBLEM_FILE = :stdin:\n")
     tour = [int(v) - 1 for v in _elkai.solve_problem(params, problem)]
     return tour + [tour[0]]
 
