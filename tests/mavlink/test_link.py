@@ -112,3 +112,29 @@ def test_vehicle_that_never_answers_the_mission_protocol(tmp_path):
         stop.set()
         th.join(2)
         sock.close()
+
+
+def test_flying_into_an_obstacle_is_a_crash(tmp_path):
+    """With a scene, a leg through an obstacle ends in a crash: STATUSTEXT naming it, vehicle disarmed."""
+    from missionplan.link import upload_mission
+    from missionplan.scene import parse_scene
+
+    scene = parse_scene({
+        "missionplan": 1, "origin": {"lat": HOME[0], "lon": HOME[1], "alt": HOME[2]}, "start": [0.0, 0.0, 0.0],
+        "obstacles": [{"name": "wall", "box": {"min": [-2.0, 3.0, 0.0], "max": [2.0, 5.0, 10.0]}}],
+        "inspection_points": [[6.0, 8.0, 5.0]],
+    })
+    port = free_port()
+    v, stop = start_vehicle_thread(home=None, scene=scene, outs=[f"udpout://127.0.0.1:{port}"], speedup=20)
+    try:
+        with VehicleLink(f"udpin://127.0.0.1:{port}", timeout=8) as link:
+            items, home = link.import_plan(write_small_plan(tmp_path))
+            upload_mission(link, items)
+            rep = link.fly(len(items), home=home, timeout=60)
+    finally:
+        stop.set()
+        v._thread.join(5)
+    assert rep["outcome"] == "crashed"
+    assert any("crash: hit wall" in t for t in rep["statustext"])
+    assert v.crashed and not v.armed
+    assert 2.9 <= v.position[1] <= 5.1  # stopped where it hit
