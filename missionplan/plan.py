@@ -34,7 +34,7 @@ from .roadmap import Roadmap, build_roadmap, sample_free_points
 from .tour import closed_tour, hamiltonian_path, integer_weights, lkh
 from .zones import Zone, partition, region_padding
 
-__all__ = ["Plan", "Zone", "RoadmapView", "Legs", "plan", "euclidean_tour_length", "scene_region", "DENSIFY_ROUNDS"]
+__all__ = ["Plan", "Zone", "RoadmapView", "Legs", "plan", "euclidean_tour_length", "scene_region", "DENSIFY_ROUNDS", "REFINE_WINDOW"]
 
 log = logging.getLogger("missionplan")
 
@@ -102,7 +102,9 @@ class Plan:
         through these points is shorter (up to LKH's own optimality gap).
     timings : dict
         Seconds per phase: ``graph`` (sampling, collision checks, graph),
-        ``paths`` (shortest paths and smoothing), ``tsp``, ``total``.
+        ``paths`` (shortest paths and smoothing), ``tsp`` (LKH), ``bound``
+        (the Euclidean tour: the lower bound, and the refinement's warm
+        start), ``total`` (all of it, wall clock).
     """
 
     scene: object
@@ -169,22 +171,22 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     zones = partition(scene)
     seeds = np.random.SeedSequence(scene.planner.seed).spawn(len(zones) + 1)
     rngs = [np.random.default_rng(s) for s in seeds]
+    t = time.perf_counter()
+    bound, euclid_ring = euclidean_tour(scene)
+    bound_time = time.perf_counter() - t
     if method == "hierarchical":
-        path, labels, views = _hierarchical(scene, zones, rngs, clock, solver, say)
+        path, labels, views = _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring)
     else:
         path, labels, views = _flat(scene, zones, rngs, clock, solver, say)
     t = time.perf_counter()
     say("tightening the tour")
     path, labels = _tighten_tour(scene, path, labels)
     clock.add("paths", t)
-    t = time.perf_counter()
-    bound = euclidean_tour_length(scene)
-    bound_time = time.perf_counter() - t
     order = labels[labels >= 0]
     climb = 2.0 * scene.takeoff_height
     timings = dict(clock.t)
     timings["bound"] = bound_time
-    timings["total"] = time.perf_counter() - started - bound_time
+    timings["total"] = time.perf_counter() - started
     return Plan(
         scene=scene,
         method=method,
@@ -276,25 +278,42 @@ def _zone_order(scene, zone: Zone, rng, clock, solver, say):
     return rm, legs, order
 
 
-def _hierarchical(scene, zones, rngs, clock, solver, say):
-    views = []
-    zone_paths = []  # per zone: polyline through its points in order, and vertex labels
-    zone_legs = []
-    ends = []  # per zone: (entry point index, exit point index)
-    for zone, rng in zip(zones, rngs):
+def _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring=None):
+    """Algorithm 1 on the scene's zones; with ``planner.refine``, beyond it.
+
+    The paper's variant (``refine: false``): each zone's Hamiltonian path
+    is one unit, the global tour orders the units with their entry-exit
+    edges forced, and the zone paths are inserted.
+
+    With ``refine`` (the default) two more orders compete, and the shortest
+    by leg length wins:
+
+    * *Euclidean warm start*: the order of the obstacle-free Euclidean tour
+      (computed anyway for the lower bound). The hierarchy fixes each zone's
+      entry, exit and inner order before the zones are ordered, the
+      sub-optimality the paper's Section 5 names; along a row of pylons it
+      flies back empty, where a good tour inspects one side of every pylon
+      on the way out and the other on the way back;
+    * *re-ordered*: LKH re-orders all points of the better of the two with
+      the leg lengths the plan already has (zone legs between a zone's own
+      points, global-roadmap paths between any two: obstacle-aware), as one
+      closed tour up to :data:`REFINE_WINDOW` points, else in overlapping
+      windows with fixed ends.
+    """
+    n = len(scene.points)
+    views, zone_legs, units_whole = [], [], []
+    where = np.empty(n, int)
+    local = np.empty(n, int)
+    for z, (zone, rng) in enumerate(zip(zones, rngs)):
         rm, legs, order = _zone_order(scene, zone, rng, clock, solver, say)
         views.append(RoadmapView(zone.label, rm.nodes, rm.edges, rm.n_terminals))
         zone_legs.append(legs)
-        pieces = [(legs.leg(a, b), zone.points[a], zone.points[b]) for a, b in zip(order, order[1:])]
-        if pieces:
-            pl, lab = _join(pieces)
-        else:
-            pl, lab = scene.points[zone.points[order]], zone.points[order].copy()
-        zone_paths.append((pl, lab))
-        ends.append((int(zone.points[order[0]]), int(zone.points[order[-1]])))
-    # Step 3: the global roadmap. Its terminals are the depot and every
-    # inspection point (so the refinement below can ask for any leg); the
-    # global TSP itself sees only the depot and the zones' ends (eq. 16).
+        where[zone.points] = z
+        local[zone.points] = np.arange(len(zone.points))
+        units_whole.append(zone.points[np.asarray(order)])
+    # The global roadmap: its terminals are the depot and every inspection
+    # point, so any leg between zones can be asked for; each global tour
+    # sees only the depot and the units' ends (eq. 16).
     terminals = np.vstack([scene.depot[None], scene.points])
     names = ["start", *scene.point_names]
     lower, upper = scene_region(scene)
@@ -305,117 +324,104 @@ def _hierarchical(scene, zones, rngs, clock, solver, say):
     views.append(RoadmapView("global", grm.nodes, grm.edges, grm.n_terminals))
     t = time.perf_counter()
     gclosure = shortest_path_closure(grm)
+    D = gclosure.length.copy()  # (1 + n, 1 + n), index 0 = depot
+    for z, zone in enumerate(zones):
+        idx = 1 + zone.points
+        D[np.ix_(idx, idx)] = np.minimum(D[np.ix_(idx, idx)], zone_legs[z].length)
     clock.add("paths", t)
-    sub = [0]
-    forced = []
-    slot = {}  # position in sub -> (zone, 0 entry / 1 exit)
-    for z, (a, b) in enumerate(ends):
-        slot[len(sub)] = (z, 0)
-        sub.append(1 + a)
-        if b != a:
-            slot[len(sub)] = (z, 1)
-            forced.append((len(sub) - 1, len(sub)))
-            sub.append(1 + b)
-    glegs = _smoothed_legs(scene, grm, clock, subset=sub, closure=gclosure)
     t = time.perf_counter()
     say("global tour")
-    tour = closed_tour(glegs.length, forced=forced, solver=solver)
-    clock.add("tsp", t)
-    # Step 4: insert the zone paths into the global tour.
-    pieces = []
-    forced_set = {frozenset(e) for e in forced}
-    sub_lab = np.asarray(sub) - 1
-    for u, v in zip(tour, tour[1:]):
-        if frozenset((u, v)) in forced_set:
-            pl, lab = zone_paths[slot[u][0]]
-            if slot[u][1] == 1:
-                pl, lab = pl[::-1], lab[::-1]
-            pieces.append((pl, lab))
-        else:
-            pieces.append((glegs.leg(u, v), sub_lab[u], sub_lab[v]))
-    # A zone of one point is visited by the global legs through it.
-    path, labels = _join(pieces)
+    candidates = [_unit_tour(D, units_whole, solver)]
     if scene.planner.refine:
+        if euclid_ring is not None:
+            candidates.append(euclid_ring)
+        best = min(candidates, key=lambda seq: _ring_cost(D, seq))
         say("refining the visiting order")
-        path, labels = _refine(scene, zones, zone_legs, grm, gclosure, path, labels, clock, solver)
+        candidates.append(_reorder(D, best, solver))
+    seq = min(candidates, key=lambda seq: _ring_cost(D, seq))
+    clock.add("tsp", t)
+    path, labels = _ring_path(scene, seq, where, local, zone_legs, grm, gclosure, clock)
     return path, labels, views
 
 
-#: Largest number of points the refinement re-orders in one LKH instance;
-#: longer tours are refined in overlapping windows of this size.
+#: Largest number of points LKH re-orders in one instance; longer tours are
+#: re-ordered in overlapping windows of this size.
 REFINE_WINDOW = 250
 
 
-def _refine(scene, zones, zone_legs, grm, gclosure, path, labels, clock, solver):
-    """Re-order the hierarchical tour over all points at once, keep it if shorter.
+def _ring_cost(D: np.ndarray, seq: np.ndarray) -> float:
+    return float(D[seq, np.roll(seq, -1)].sum())
 
-    The hierarchy fixes each zone's entry, exit and inner order before the
-    global tour is chosen (the sub-optimality the paper's Section 5 names).
-    Here LKH re-orders the points with leg lengths the plan already has: a
-    zone's smoothed legs between its own points, the global roadmap's
-    shortest paths between any two points. Up to :data:`REFINE_WINDOW`
-    points are ordered as one closed tour; longer tours are re-ordered in
-    overlapping windows with fixed ends. The new tour is built from the
-    same legs, tightened, and kept only if it is shorter.
+
+def _unit_tour(D: np.ndarray, units, solver) -> np.ndarray:
+    """Closed tour of the depot and units (ordered point runs) with each unit's ends forced (eq. 18).
+
+    Returns the ring of terminal indices (0 = depot, 1 + point) from the depot.
     """
-    t = time.perf_counter()
-    n = len(scene.points)
-    D = gclosure.length.copy()  # (1 + n, 1 + n), index 0 = depot
-    where = np.empty(n, int)
-    local = np.empty(n, int)
-    for z, zone in enumerate(zones):
-        where[zone.points] = z
-        local[zone.points] = np.arange(len(zone.points))
-        idx = 1 + zone.points
-        D[np.ix_(idx, idx)] = np.minimum(D[np.ix_(idx, idx)], zone_legs[z].length)
-    order = labels[labels >= 0]
-    seq = np.r_[0, 1 + order]
-    if not np.all(np.isfinite(D[np.ix_(seq, seq)])):
-        return path, labels
-    if n + 1 <= REFINE_WINDOW:
+    ends = [0]
+    forced = []
+    owner = {}
+    for u, run in enumerate(units):
+        owner[len(ends)] = (u, 0)
+        ends.append(1 + int(run[0]))
+        if len(run) > 1:
+            owner[len(ends)] = (u, 1)
+            forced.append((len(ends) - 1, len(ends)))
+            ends.append(1 + int(run[-1]))
+    ends = np.asarray(ends)
+    tour = closed_tour(D[np.ix_(ends, ends)], forced=forced, solver=solver)
+    seq = [0]
+    forced_set = {frozenset(e) for e in forced}
+    for a, b in zip(tour, tour[1:]):
+        if b == 0:
+            break
+        if frozenset((a, b)) in forced_set:
+            continue  # the unit was laid out when its first end was reached
+        u, which = owner[b]
+        run = 1 + np.asarray(units[u])
+        seq.extend((run if which == 0 else run[::-1]).tolist())
+    return np.asarray(seq)
+
+
+def _reorder(D: np.ndarray, seq: np.ndarray, solver) -> np.ndarray:
+    """LKH over all points of a ring (windows of :data:`REFINE_WINDOW` beyond that size)."""
+    n = len(seq)
+    if n <= REFINE_WINDOW:
         tour = closed_tour(D[np.ix_(seq, seq)], solver=solver)
-        new = seq[np.asarray(tour[:-1])]
-    else:
-        new = seq.copy()
-        step = REFINE_WINDOW // 2
-        for s0 in range(1, n + 1, step):
-            win = new[s0 : s0 + REFINE_WINDOW]
-            a = new[s0 - 1]
-            b = new[s0 + len(win)] if s0 + len(win) < len(new) else new[0]
-            nodes = np.r_[a, b, win]
-            sub = D[np.ix_(nodes, nodes)]
-            tour = closed_tour(sub, forced=[(0, 1)], solver=solver)
-            # Walk from a, away from b, through the window, to b.
-            tour = tour if tour[1] != 1 else tour[::-1]
-            new[s0 : s0 + len(win)] = nodes[np.asarray(tour[1:-2])]
-    clock.add("tsp", t)
-    before = float(D[seq, np.roll(seq, -1)].sum())
-    after = float(D[new, np.roll(new, -1)].sum())
-    if after >= before - 1e-9:
-        return path, labels
-    # Legs of the new order: a zone's own legs, else global roadmap legs.
+        return seq[np.asarray(tour[:-1])]
+    new = seq.copy()
+    step = REFINE_WINDOW // 2
+    for s0 in range(1, n, step):
+        win = new[s0 : s0 + REFINE_WINDOW]
+        a = new[s0 - 1]
+        b = new[s0 + len(win)] if s0 + len(win) < n else new[0]
+        nodes = np.r_[a, b, win]
+        tour = closed_tour(D[np.ix_(nodes, nodes)], forced=[(0, 1)], solver=solver)
+        # Walk from a, away from b, through the window, to b.
+        tour = tour if tour[1] != 1 else tour[::-1]
+        new[s0 : s0 + len(win)] = nodes[np.asarray(tour[1:-2])]
+    return new
+
+
+def _ring_path(scene, seq, where, local, zone_legs, grm, gclosure, clock):
+    """The flown polyline of a ring: zone legs inside a zone, smoothed global legs elsewhere."""
     t = time.perf_counter()
-    ring = np.r_[new, 0]
+    ring = np.r_[seq, 0]
     pieces, todo = [], []
-    for u, v in zip(ring, ring[1:]):
+    for u, v in zip(ring.tolist(), ring[1:].tolist()):
         pu, pv = u - 1, v - 1
         if u and v and where[pu] == where[pv]:
             pieces.append((zone_legs[where[pu]].leg(local[pu], local[pv]), pu, pv))
         else:
             todo.append(len(pieces))
-            pieces.append((int(u), int(v)))
+            pieces.append((u, v))
     chains = [grm.nodes[chain(gclosure, *pieces[k])] for k in todo]
     smooth = smooth_chains(chains, scene.obstacle_set, scene.vehicle.clearance)
     for k, pl in zip(todo, smooth):
         u, v = pieces[k]
         pieces[k] = (pl, u - 1, v - 1)
-    new_path, new_labels = _join(pieces)
     clock.add("paths", t)
-    old_t = _tighten_tour(scene, path, labels)
-    new_t = _tighten_tour(scene, new_path, new_labels)
-    if polyline_length(new_t[0]) < polyline_length(old_t[0]):
-        return new_t
-    return old_t
+    return _join(pieces)
 
 
 def _flat(scene, zones, rngs, clock, solver, say):
@@ -482,20 +488,31 @@ def _tighten_tour(scene, path, labels):
     return out[0], labels[kept[0]]
 
 
-def euclidean_tour_length(scene, *, runs: int = 1) -> float:
+def euclidean_tour(scene, *, runs: int = 1) -> tuple[float, np.ndarray]:
     """Obstacle-free Euclidean closed tour through the depot and every point (LKH).
 
     This ignores obstacles, so no mission visiting these points can be
     shorter than the optimal such tour; LKH finds it or comes within a
     fraction of a percent on these sizes.
+
+    Returns
+    -------
+    length : float, metres
+    ring : (1 + k,) int
+        Terminal indices from the depot (0 = depot, 1 + i = point i).
     """
     pts = np.vstack([scene.depot[None], scene.points])
     if len(pts) < 2:
-        return 0.0
+        return 0.0, np.zeros(1, int)
     D = np.linalg.norm(pts[:, None] - pts[None], axis=2)
     if len(pts) <= 3:
         tour = list(range(len(pts))) + [0]
     else:
         tour = lkh(integer_weights(D), runs=runs)
     t = np.asarray(tour)
-    return float(D[t[:-1], t[1:]].sum())
+    return float(D[t[:-1], t[1:]].sum()), t[:-1]
+
+
+def euclidean_tour_length(scene, *, runs: int = 1) -> float:
+    """Length of :func:`euclidean_tour`, metres."""
+    return euclidean_tour(scene, runs=runs)[0]

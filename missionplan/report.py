@@ -45,8 +45,7 @@ class PlanReport:
             f"flight time    {self.flight_time_estimate:.0f} s estimated at max_speed (stops and holds included)",
             f"waypoints      {self.waypoints} ({self.mission_items} mission items)",
             "planning       "
-            + ", ".join(f"{k} {t[k]:.2f} s" for k in ("graph", "paths", "tsp", "total") if k in t)
-            + (f"; lower bound {t['bound']:.2f} s" if "bound" in t else ""),
+            + ", ".join(f"{k} {t[k]:.2f} s" for k in ("graph", "paths", "tsp", "bound", "total") if k in t),
         ]
         lines += [f"wrote          {o}" for o in self.outputs]
         return "\n".join(lines)
