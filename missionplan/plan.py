@@ -28,13 +28,14 @@ from typing import Callable
 
 import numpy as np
 
+from .cost import global_weights, zone_weights
 from .errors import UnreachableError
 from .paths import chain, polyline_length, shortest_path_closure, smooth_chains, tighten
 from .roadmap import Roadmap, build_roadmap, sample_free_points
 from .tour import closed_tour, hamiltonian_path, integer_weights, lkh
 from .zones import Zone, partition, region_padding
 
-__all__ = ["Plan", "Zone", "RoadmapView", "Legs", "plan", "euclidean_tour_length", "scene_region", "DENSIFY_ROUNDS", "REFINE_WINDOW"]
+__all__ = ["Plan", "Zone", "RoadmapView", "Legs", "LegPlanner", "plan", "euclidean_tour_length", "scene_region", "DENSIFY_ROUNDS", "REFINE_WINDOW"]
 
 log = logging.getLogger("missionplan")
 
@@ -76,6 +77,58 @@ class Legs:
         return self.polylines[(a, b)] if a < b else self.polylines[(b, a)][::-1]
 
 
+class LegPlanner:
+    """Clear legs between any two of the depot (``-1``) and the inspection points.
+
+    Inside a zone a leg is the zone's smoothed leg; anything else is the
+    shortest path on the global (or flat) roadmap, whose terminals are the
+    depot and every point, smoothed. Legs are cached.
+    """
+
+    def __init__(self, scene, roadmap: Roadmap, closure, where=None, local=None, zone_legs=()) -> None:
+        self.scene = scene
+        self.roadmap = roadmap
+        self.closure = closure
+        self.where = where
+        self.local = local
+        self.zone_legs = zone_legs
+        self._cache: dict = {}
+
+    def length(self, a: int, b: int) -> float:
+        """Metres along :meth:`leg`."""
+        return polyline_length(self.leg(a, b))
+
+    def leg(self, a: int, b: int) -> np.ndarray:
+        """Polyline (k, 3) from ``a`` to ``b``, both ends included."""
+        return self.legs([(a, b)])[0]
+
+    def legs(self, pairs) -> list:
+        """Polylines for many ``(a, b)`` pairs at once (one vectorised smoothing)."""
+        out: list = [None] * len(pairs)
+        todo = []
+        for k, (a, b) in enumerate(pairs):
+            a, b = int(a), int(b)
+            if a == b:
+                out[k] = (self.scene.depot if a < 0 else self.scene.points[a])[None].copy()
+            elif a >= 0 and b >= 0 and self.where is not None and self.where[a] == self.where[b]:
+                out[k] = self.zone_legs[self.where[a]].leg(self.local[a], self.local[b])
+            elif (min(a, b), max(a, b)) in self._cache:
+                pl = self._cache[(min(a, b), max(a, b))]
+                out[k] = pl if a < b else pl[::-1]
+            else:
+                todo.append(k)
+        if todo:
+            lo_hi = [(min(pairs[k]), max(pairs[k])) for k in todo]
+            fresh = sorted(set(lo_hi))
+            chains = [self.roadmap.nodes[chain(self.closure, a + 1, b + 1)] for a, b in fresh]
+            for key, pl in zip(fresh, smooth_chains(chains, self.scene.obstacle_set, self.scene.vehicle.clearance)):
+                self._cache[key] = pl
+            for k, key in zip(todo, lo_hi):
+                pl = self._cache[key]
+                out[k] = pl if int(pairs[k][0]) == key[0] else pl[::-1]
+        return out
+
+
 @dataclass(frozen=True, eq=False)
 class Plan:
     """A planned tour.
@@ -100,6 +153,9 @@ class Plan:
         Length of the obstacle-free Euclidean tour through depot and points
         (LKH on straight-line distances), plus climb and landing: no mission
         through these points is shorter (up to LKH's own optimality gap).
+    legs : LegPlanner
+        Plans a clear leg between any two of the depot and the points (the
+        sortie splitter's return and re-entry legs use it).
     timings : dict
         Seconds per phase: ``graph`` (sampling, collision checks, graph),
         ``paths`` (shortest paths and smoothing), ``tsp`` (LKH), ``bound``
@@ -117,6 +173,7 @@ class Plan:
     length: float
     lower_bound: float
     timings: dict = field(default_factory=dict)
+    legs: object = field(default=None, repr=False)
 
     @property
     def ratio(self) -> float:
@@ -175,9 +232,9 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     bound, euclid_ring = euclidean_tour(scene)
     bound_time = time.perf_counter() - t
     if method == "hierarchical":
-        path, labels, views = _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring)
+        path, labels, views, legplanner = _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring)
     else:
-        path, labels, views = _flat(scene, zones, rngs, clock, solver, say)
+        path, labels, views, legplanner = _flat(scene, zones, rngs, clock, solver, say)
     t = time.perf_counter()
     say("tightening the tour")
     path, labels = _tighten_tour(scene, path, labels)
@@ -198,6 +255,7 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
         length=polyline_length(path) + climb,
         lower_bound=bound + climb,
         timings=timings,
+        legs=legplanner,
     )
 
 
@@ -273,7 +331,7 @@ def _zone_order(scene, zone: Zone, rng, clock, solver, say):
                             scene.planner.intermediate_points, scene.planner.edge_radius, rng, clock)
     legs = _smoothed_legs(scene, rm, clock)
     t = time.perf_counter()
-    order = hamiltonian_path(legs.length, solver=solver)
+    order = hamiltonian_path(zone_weights(scene, legs), solver=solver)
     clock.add("tsp", t)
     return rm, legs, order
 
@@ -328,6 +386,7 @@ def _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring=None):
     for z, zone in enumerate(zones):
         idx = 1 + zone.points
         D[np.ix_(idx, idx)] = np.minimum(D[np.ix_(idx, idx)], zone_legs[z].length)
+    D = global_weights(scene, D)
     clock.add("paths", t)
     t = time.perf_counter()
     say("global tour")
@@ -340,8 +399,9 @@ def _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring=None):
         candidates.append(_reorder(D, best, solver))
     seq = min(candidates, key=lambda seq: _ring_cost(D, seq))
     clock.add("tsp", t)
-    path, labels = _ring_path(scene, seq, where, local, zone_legs, grm, gclosure, clock)
-    return path, labels, views
+    legplanner = LegPlanner(scene, grm, gclosure, where, local, zone_legs)
+    path, labels = _ring_path(legplanner, seq, clock)
+    return path, labels, views, legplanner
 
 
 #: Largest number of points LKH re-orders in one instance; longer tours are
@@ -403,23 +463,12 @@ def _reorder(D: np.ndarray, seq: np.ndarray, solver) -> np.ndarray:
     return new
 
 
-def _ring_path(scene, seq, where, local, zone_legs, grm, gclosure, clock):
-    """The flown polyline of a ring: zone legs inside a zone, smoothed global legs elsewhere."""
+def _ring_path(legplanner: LegPlanner, seq, clock):
+    """The flown polyline of a ring of terminals (0 = depot, 1 + point)."""
     t = time.perf_counter()
-    ring = np.r_[seq, 0]
-    pieces, todo = [], []
-    for u, v in zip(ring.tolist(), ring[1:].tolist()):
-        pu, pv = u - 1, v - 1
-        if u and v and where[pu] == where[pv]:
-            pieces.append((zone_legs[where[pu]].leg(local[pu], local[pv]), pu, pv))
-        else:
-            todo.append(len(pieces))
-            pieces.append((u, v))
-    chains = [grm.nodes[chain(gclosure, *pieces[k])] for k in todo]
-    smooth = smooth_chains(chains, scene.obstacle_set, scene.vehicle.clearance)
-    for k, pl in zip(todo, smooth):
-        u, v = pieces[k]
-        pieces[k] = (pl, u - 1, v - 1)
+    ring = np.r_[seq, 0] - 1
+    pairs = list(zip(ring.tolist(), ring[1:].tolist()))
+    pieces = [(pl, a, b) for pl, (a, b) in zip(legplanner.legs(pairs), pairs)]
     clock.add("paths", t)
     return _join(pieces)
 
@@ -442,15 +491,18 @@ def _flat(scene, zones, rngs, clock, solver, say):
                             clock, anchor=0, fixed_samples=zone_samples, long_samples=gsamples,
                             long_radius=scene.planner.global_edge_radius)
     views = [RoadmapView("flat", rm.nodes, rm.edges, rm.n_terminals)]
-    legs = _smoothed_legs(scene, rm, clock)
+    t = time.perf_counter()
+    closure = shortest_path_closure(rm)
+    clock.add("paths", t)
+    legs = _smoothed_legs(scene, rm, clock, closure=closure)
     t = time.perf_counter()
     say("flat tour")
-    tour = closed_tour(legs.length, solver=solver)
+    tour = closed_tour(global_weights(scene, legs.length), solver=solver)
     clock.add("tsp", t)
-    lab = np.r_[-1, np.arange(len(scene.points))]
-    pieces = [(legs.leg(u, v), lab[u], lab[v]) for u, v in zip(tour, tour[1:])]
-    path, labels = _join(pieces)
-    return path, labels, views
+    legplanner = LegPlanner(scene, rm, closure)
+    legplanner._cache.update({(a - 1, b - 1): pl for (a, b), pl in legs.polylines.items()})
+    path, labels = _ring_path(legplanner, np.asarray(tour[:-1]), clock)
+    return path, labels, views, legplanner
 
 
 def _join(pieces):

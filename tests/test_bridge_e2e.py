@@ -14,7 +14,10 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from conftest import MISSIONS
+from pathlib import Path as _Path
+
+_ROOT = _Path(__file__).resolve().parents[1]
+MISSIONS = _ROOT / "missions"
 from missionplan.cli import app
 from missionplan.export.read import load_flight_plan
 from missionplan.mission import from_plan

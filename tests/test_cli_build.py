@@ -7,7 +7,11 @@ import json
 import pytest
 from typer.testing import CliRunner
 
-from conftest import BAD_SCENES, SCENES
+from pathlib import Path as _Path
+
+_ROOT = _Path(__file__).resolve().parents[1]
+BAD_SCENES = _ROOT / "tests" / "data" / "scenes" / "bad"
+SCENES = _ROOT / "tests" / "data" / "scenes"
 from missionplan.cli import app
 
 runner = CliRunner()

@@ -9,7 +9,10 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import SCENES
+from pathlib import Path as _Path
+
+_ROOT = _Path(__file__).resolve().parents[1]
+SCENES = _ROOT / "tests" / "data" / "scenes"
 from missionplan import examples
 from missionplan.errors import UnreachableError
 from missionplan.mission import from_plan
