@@ -76,9 +76,9 @@ def smooth_chains(chains: list[np.ndarray], obstacles: ObstacleSet, clearance: f
     """Shortest clear sub-chain of each polyline (vertices kept in order).
 
     All vertex pairs of all chains are tested in one vectorised clearance
-    call; then, per chain, a shortest path over the visible pairs (a DAG
-    from the first vertex to the last; consecutive vertices are always
-    visible, being roadmap edges).
+    call; then a shortest path over the visible pairs runs from the first
+    vertex to the last (a DAG: consecutive vertices are always visible,
+    being roadmap edges), for all chains of one length at once.
 
     Parameters
     ----------
@@ -89,60 +89,44 @@ def smooth_chains(chains: list[np.ndarray], obstacles: ObstacleSet, clearance: f
     -------
     list of (k'_i, 3) arrays, same ends, k'_i <= k_i.
     """
-    P, Q, owner, pi, pj = [], [], [], [], []
-    for c, pts in enumerate(chains):
-        k = len(pts)
-        if k <= 2:
-            continue
-        i, j = np.triu_indices(k, 2)
-        P.append(pts[i])
-        Q.append(pts[j])
-        owner.append(np.full(len(i), c))
-        pi.append(i)
-        pj.append(j)
-    if not P:
-        return [np.asarray(c) for c in chains]
+    chains = [np.asarray(c, float) for c in chains]
+    sizes = np.array([len(c) for c in chains], int)
+    out = list(chains)
+    todo = np.flatnonzero(sizes > 2)
+    if not len(todo):
+        return out
+    # One clearance test over every non-consecutive vertex pair of every chain.
+    P, Q, first = [], [], {}
+    offset = 0
+    for c in todo.tolist():
+        i, j = np.triu_indices(sizes[c], 2)
+        P.append(chains[c][i])
+        Q.append(chains[c][j])
+        first[c] = offset
+        offset += len(i)
     vis = segments_clearance_ok(obstacles, np.vstack(P), np.vstack(Q), clearance)
-    owner = np.concatenate(owner)
-    pi = np.concatenate(pi)
-    pj = np.concatenate(pj)
-    order = np.argsort(owner, kind="stable")
-    bounds = np.searchsorted(owner[order], np.arange(len(chains) + 1))
-    out = []
-    for c, pts in enumerate(chains):
-        k = len(pts)
-        if k <= 2:
-            out.append(np.asarray(pts))
-            continue
-        sel = order[bounds[c] : bounds[c + 1]]
-        ok = vis[sel]
-        ii = pi[sel][ok]
-        jj = pj[sel][ok]
-        seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        dist = np.full(k, np.inf)
-        back = np.arange(k) - 1
-        dist[0] = 0.0
-        jump = np.linalg.norm(pts[jj] - pts[ii], axis=1)
-        # DAG relaxation in vertex order: vertex j is final once all i < j are.
-        by_target = np.argsort(jj, kind="stable")
-        ii, jj, jump = ii[by_target], jj[by_target], jump[by_target]
-        starts = np.searchsorted(jj, np.arange(k + 1))
-        for j in range(1, k):
-            best = dist[j - 1] + seg[j - 1]
-            arg = j - 1
-            lo, hi = starts[j], starts[j + 1]
-            if hi > lo:
-                cand = dist[ii[lo:hi]] + jump[lo:hi]
-                m = int(np.argmin(cand))
-                if cand[m] < best:
-                    best = cand[m]
-                    arg = int(ii[lo + m])
-            dist[j] = best
-            back[j] = arg
-        keep = [k - 1]
-        while keep[-1] != 0:
-            keep.append(int(back[keep[-1]]))
-        out.append(np.asarray(pts)[keep[::-1]])
+    for k in np.unique(sizes[todo]).tolist():
+        group = todo[sizes[todo] == k]
+        pts = np.stack([chains[c] for c in group])  # (g, k, 3)
+        i, j = np.triu_indices(k, 2)
+        ok = vis[np.array([first[c] for c in group])[:, None] + np.arange(len(i))[None]]  # (g, pairs)
+        W = np.full((len(group), k, k), np.inf)
+        jump = np.linalg.norm(pts[:, j] - pts[:, i], axis=2)
+        W[:, i, j] = np.where(ok, jump, np.inf)
+        steps = np.arange(k - 1)
+        W[:, steps, steps + 1] = np.linalg.norm(np.diff(pts, axis=1), axis=2)
+        dist = np.full((len(group), k), np.inf)
+        dist[:, 0] = 0.0
+        back = np.zeros((len(group), k), int)
+        for t in range(1, k):
+            cand = dist[:, :t] + W[:, :t, t]
+            back[:, t] = cand.argmin(axis=1)
+            dist[:, t] = cand[np.arange(len(group)), back[:, t]]
+        for g, c in enumerate(group.tolist()):
+            keep = [k - 1]
+            while keep[-1] != 0:
+                keep.append(int(back[g, keep[-1]]))
+            out[c] = chains[c][keep[::-1]]
     return out
 
 
