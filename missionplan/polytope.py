@@ -69,13 +69,25 @@ class Polytope:
         never undercut the true distance).
     triangles : (t, 3) int
         Vertex indices of the surface triangles, each on one face plane.
+    is_box : bool
+        Axis-aligned box (made by :func:`box`): nearest points are a clip,
+        and only the 12 box edges matter for segment distances.
     """
+
+    @property
+    def box_edges(self) -> np.ndarray:
+        """The edges distance queries need: the 12 sides of a box, else all surface edges."""
+        if not self.is_box:
+            return self.edges
+        d = self.vertices[self.edges[:, 1]] - self.vertices[self.edges[:, 0]]
+        return self.edges[np.count_nonzero(np.abs(d) > 1e-12, axis=1) == 1]
 
     A: np.ndarray
     b: np.ndarray
     vertices: np.ndarray
     edges: np.ndarray
     triangles: np.ndarray
+    is_box: bool = False
 
     @property
     def lower(self) -> np.ndarray:
@@ -107,7 +119,8 @@ def box(lower, upper) -> Polytope:
     if not np.all(lo < hi):
         raise ValueError("min must be below max on every axis")
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    return from_vertices(corners)
+    hull = from_vertices(corners)
+    return Polytope(A=hull.A, b=hull.b, vertices=hull.vertices, edges=hull.edges, triangles=hull.triangles, is_box=True)
 
 
 def from_vertices(points) -> Polytope:
@@ -195,6 +208,9 @@ def closest_points(points, poly: Polytope) -> tuple[np.ndarray, np.ndarray]:
     distance : (n,)
     """
     x = np.atleast_2d(np.asarray(points, float))
+    if poly.is_box:
+        c = np.clip(x, poly.lower, poly.upper)
+        return c, np.linalg.norm(x - c, axis=1)
     V = poly.vertices
     ea, eb = V[poly.edges[:, 0]], V[poly.edges[:, 1]]
     c, d = _point_segment(x[:, None, :], ea[None], eb[None])  # (n, e, 3), (n, e)
@@ -282,7 +298,8 @@ def segment_distance(P, Q, poly: Polytope) -> np.ndarray:
     P = np.atleast_2d(np.asarray(P, float))
     Q = np.atleast_2d(np.asarray(Q, float))
     V = poly.vertices
-    ea, eb = V[poly.edges[:, 0]], V[poly.edges[:, 1]]
+    edges = poly.box_edges
+    ea, eb = V[edges[:, 0]], V[edges[:, 1]]
     de = segment_segment_distance(P[:, None], Q[:, None], ea[None], eb[None]).min(axis=1)
     d = np.minimum(np.minimum(point_distance(P, poly), point_distance(Q, poly)), de)
     return np.where(_clip_hits(P, Q, poly.A, poly.b), 0.0, d)
