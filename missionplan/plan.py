@@ -330,8 +330,19 @@ def _zone_order(scene, zone: Zone, rng, clock, solver, say):
     rm = _connected_roadmap(scene, zone.label, scene.points[zone.points], names, zone.lower, zone.upper,
                             scene.planner.intermediate_points, scene.planner.edge_radius, rng, clock)
     legs = _smoothed_legs(scene, rm, clock)
+    if scene.planner.cost == "simulated":
+        from .cost import simulated_zone_legs
+
+        # Section 3.2: the fastest of three simulated paths per pair becomes
+        # the zone's leg; its simulated time is the weight.
+        say(f"zone {zone.label}: simulating legs")
+        t = time.perf_counter()
+        legs, weights, _ = simulated_zone_legs(scene, rm, legs)
+        clock.t["simulate"] = clock.t.get("simulate", 0.0) + time.perf_counter() - t
+    else:
+        weights = zone_weights(scene, legs)
     t = time.perf_counter()
-    order = hamiltonian_path(zone_weights(scene, legs), solver=solver)
+    order = hamiltonian_path(weights, solver=solver)
     clock.add("tsp", t)
     return rm, legs, order
 
