@@ -13,7 +13,11 @@ __all__ = ["PlanReport", "plan_report"]
 class PlanReport:
     """Numbers of one build; ``summary()`` for people, ``as_dict()`` for tools.
 
-    Lengths in metres, times in seconds.
+    Lengths in metres, times in seconds. ``sorties`` (one dict per sortie:
+    ``points``, ``length``, ``time``, ``items``, ``reason``, ``file``) and
+    ``sortie_choice`` (``method`` "split" or "vrp", both totals, the saving
+    in percent, the limit the tour exceeds) are set only when the tour was
+    split into sorties.
     """
 
     scene: str
@@ -30,9 +34,15 @@ class PlanReport:
     mission_items: int
     timings: dict
     outputs: list = field(default_factory=list)
+    sorties: list | None = None
+    sortie_choice: dict | None = None
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        for key in ("sorties", "sortie_choice"):  # absent when the tour is one mission
+            if d[key] is None:
+                del d[key]
+        return d
 
     def summary(self) -> str:
         t = self.timings
@@ -47,11 +57,23 @@ class PlanReport:
             "planning       "
             + ", ".join(f"{k} {t[k]:.2f} s" for k in ("graph", "paths", "tsp", "bound", "total") if k in t),
         ]
+        if self.sorties:
+            c = self.sortie_choice or {}
+            won = c.get("method", "split")
+            lines.append(f"sorties        {len(self.sorties)} ({c.get('reason', '')})")
+            lines.append(f"  split        {c.get('split_total_time', 0):.0f} s total in {c.get('split_sorties', 0)} sorties")
+            lines.append(f"  vrp          {c.get('vrp_total_time', 0):.0f} s total in {c.get('vrp_sorties', 0)} sorties"
+                         + ("" if c.get("vrp_feasible", True) else " (over a limit by the re-estimate)"))
+            lines.append(f"  kept         {won}: " + (f"{c.get('saving_pct', 0):.1f} % less time than the split" if won == "vrp"
+                                                      else f"the VRP saves nothing ({c.get('saving_pct', 0):+.1f} %)"))
+            for i, s in enumerate(self.sorties, start=1):
+                lines.append(f"  {i:<12} {s['points']} pts, {s['length']:.1f} m, {s['time']:.0f} s, {s['items']} items;"
+                             f" ends: {s['reason']}")
         lines += [f"wrote          {o}" for o in self.outputs]
         return "\n".join(lines)
 
 
-def plan_report(plan, mission, n_items: int, outputs=()) -> PlanReport:
+def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie_choice=None) -> PlanReport:
     """Collect the report of a plan and the mission made from it."""
     scene = plan.scene
     v = scene.vehicle
@@ -75,4 +97,6 @@ def plan_report(plan, mission, n_items: int, outputs=()) -> PlanReport:
         mission_items=int(n_items),
         timings={k: round(float(x), 4) for k, x in plan.timings.items()},
         outputs=[str(o) for o in outputs],
+        sorties=None if sorties is None else [dict(s) for s in sorties],
+        sortie_choice=None if sortie_choice is None else dict(sortie_choice),
     )

@@ -55,6 +55,100 @@ def write_mission(mission, path: Path, scene=None) -> int:
     return len(mission_items(mission))
 
 
+def sortie_paths(output: Path, n: int) -> list[Path]:
+    """``OUT-1.plan``, ``OUT-2.plan``, ... beside ``output``, same suffix."""
+    return [output.with_name(f"{output.stem}-{i}{output.suffix}") for i in range(1, n + 1)]
+
+
+def write_sorties(missions, output: Path, scene) -> list:
+    """Write each sortie's mission to ``OUT-i``: all or none.
+
+    Every target is checked first; each file is written to a temporary name
+    in the same folder, and only when all are written are they renamed into
+    place. On any failure the temporary files are removed. Returns
+    ``[(path, items), ...]``.
+    """
+    targets = sortie_paths(output, len(missions))
+    for t in targets:
+        check_output(t)
+    done = []
+    try:
+        for m, t in zip(missions, targets):
+            tmp = t.with_name(f".{t.stem}.{os.getpid()}.tmp{t.suffix}")
+            done.append((tmp, t, write_mission(m, tmp, scene)))
+        for tmp, t, _ in done:
+            os.replace(tmp, t)
+    except BaseException:
+        for tmp, _, _ in done:
+            tmp.unlink(missing_ok=True)
+        raise
+    return [(t, n) for _, t, n in done]
+
+
+def plan_sorties(p, scene):
+    """Split ``p`` into sorties when the scene's limits ask for it; ``(sorties, choice)``.
+
+    ``sorties`` is ``None`` when the tour fits (one battery, one mission).
+    Otherwise the optimal split of the tour (`split_sorties`, return and
+    re-entry legs from the plan's leg planner), then the VRP warm-started
+    from it (`missionplan.vrp.vrp_sorties`); the VRP result is kept only
+    when feasible and its total estimated time is lower. ``choice`` holds
+    both totals (seconds) and the winner.
+    """
+    from ..field import DEPOT, split_sorties
+
+    v = scene.vehicle
+    if v.max_flight_time is None and v.max_items is None:
+        return None, None
+    p = dataclasses.replace(p, scene=scene)
+    warm = []
+
+    def leg(a, b):  # the plan's roadmap legs; the first call plans every return leg in one batch
+        if not warm:
+            p.legs.legs([(DEPOT, int(i)) for i in p.order])
+            warm.append(True)
+        return p.legs.leg(a, b)
+
+    split = split_sorties(p.path, p.path_point, scene, leg)
+    if len(split) == 1:
+        return None, None
+    from ..vrp import vrp_sorties
+
+    vrp = vrp_sorties(p, split, seed=scene.planner.seed)
+    split_total = float(sum(s.time for s in split))
+    use_vrp = vrp.feasible and vrp.total < split_total
+    best = vrp.sorties if use_vrp else split
+    choice = {
+        "method": "vrp" if use_vrp else "split",
+        "split_total_time": round(split_total, 1),
+        "split_sorties": len(split),
+        "vrp_total_time": round(vrp.total, 1),
+        "vrp_sorties": len(vrp.sorties),
+        "vrp_feasible": bool(vrp.feasible),
+        "saving_pct": round(100.0 * (split_total - vrp.total) / split_total, 2),
+        "reason": _split_reason(p, scene),
+    }
+    return best, choice
+
+
+def _split_reason(p, scene) -> str:
+    """Which limits the whole tour exceeds, in words."""
+    import numpy as np
+
+    from ..field import estimate_flight_time, mission_item_count
+
+    v = scene.vehicle
+    pp = np.asarray(p.path_point)
+    t = estimate_flight_time(np.vstack([scene.start, p.path, scene.start]), np.r_[False, pp >= 0, False], v)
+    n = mission_item_count(len(p.path) - 1, int((pp >= 0).sum()), scene.camera, scene.camera is not None)
+    why = []
+    if v.max_flight_time is not None and t > v.max_flight_time:
+        why.append(f"tour {t:.0f} s > vehicle.max_flight_time {v.max_flight_time:g} s")
+    if v.max_items is not None and n > v.max_items:
+        why.append(f"tour {n} items > vehicle.max_items {v.max_items}")
+    return "; ".join(why)
+
+
 @app.command()
 def build(
     scene: Annotated[Path, typer.Argument(help="Scene YAML file (see the README's scene format).")],
@@ -97,7 +191,19 @@ def build(
         from ..export import mission_items
 
         n_items = len(mission_items(mission)) if mission.origin is not None else 0
-        if output is not None:
+        sorties, choice = plan_sorties(p, sc)
+        sortie_rows = None
+        if sorties is not None:
+            missions = [from_plan(dataclasses.replace(p, path=s.path, path_point=s.path_point, order=s.order))
+                        for s in sorties]
+            sortie_rows = [{"points": int(len(s.order)), "length": round(s.length, 1), "time": round(s.time, 1),
+                            "items": int(s.items), "reason": s.reason} for s in sorties]
+            if output is not None:
+                written = write_sorties(missions, output, sc)
+                for row, (path, _) in zip(sortie_rows, written):
+                    row["file"] = str(path)
+                outputs.extend(path for path, _ in written)
+        elif output is not None:
             n_items = write_mission(mission, output, sc)
             outputs.append(output)
         if view is not None:
@@ -105,7 +211,7 @@ def build(
 
             write_view(view, sc, plan=p, mission=mission)
             outputs.append(view)
-        report = plan_report(p, mission, n_items, outputs)
+        report = plan_report(p, mission, n_items, outputs, sorties=sortie_rows, sortie_choice=choice)
         if json_out:
             stdout.print(json.dumps(report.as_dict(), sort_keys=True), markup=False)
         else:

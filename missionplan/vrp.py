@@ -1,0 +1,265 @@
+"""Battery sorties as a vehicle routing problem (PyVRP behind one function).
+
+`vrp_sorties` takes a plan whose tour was split into sorties by
+:func:`missionplan.field.split_sorties` ("route first, cluster second")
+and solves the same problem as a distance- and duration-constrained VRP:
+one depot (the point above ``start``), every inspection point a client,
+each route one battery. The split's sorties seed the search, so the VRP
+result is never worse than the split by the solver's own costs; it is
+then flown with real legs and re-estimated with
+:func:`~missionplan.field.estimate_flight_time`, and the caller keeps it
+only when that total is lower.
+
+The VRP's costs
+---------------
+Every inspection point is a stop, so each leg is flown rest to rest:
+
+* arc duration ``a -> b``: :func:`~missionplan.field.rest_to_rest_time` of
+  the leg's length at ``max_speed`` (the braking and re-acceleration
+  overhead of each stop is in it), plus the take-off climb on arcs leaving
+  the depot and the landing descent on arcs entering it;
+* service duration at each point: ``hold_time``;
+* route duration limit: ``vehicle.max_flight_time``;
+* route "distance": the mission items the route adds (a waypoint per leg
+  vertex, and the gimbal and photo items of each stop), limited to
+  ``vehicle.max_items - 3`` (take-off, speed, landing) when set.
+
+Leg lengths. Between the depot and every point, and between each point and
+its :data:`NEIGHBOURS` nearest (straight-line) points: the straight segment
+when it keeps ``vehicle.clearance`` (exact check,
+:func:`missionplan.polytope.segments_clearance_ok`; the roadmap leg of such
+a pair is that segment), else the leg the plan's
+:class:`~missionplan.plan.LegPlanner` plans on the roadmap. Every other
+pair costs :data:`FAR_FACTOR` times its roadmap shortest-path length (an
+estimate; planning all ``n^2 / 2`` legs takes minutes at 1,440 points). A
+route that uses such a pair is flown with its real leg and re-estimated,
+and a route the re-estimate finds over a limit rejects the VRP result.
+
+Durations are whole milliseconds rounded up. Units: metres, seconds.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .field import CLIMB_SPEED, DEPOT, DESCENT_SPEED, Sortie, estimate_flight_time, rest_to_rest_time
+
+__all__ = ["VrpResult", "vrp_sorties", "NEIGHBOURS", "FAR_FACTOR", "TIME_LIMIT", "ITERATIONS", "NEAR_LIMIT"]
+
+#: Nearest points per point whose legs are measured exactly.
+NEIGHBOURS = 40
+#: Factor on the roadmap shortest-path length of pairs that are not measured.
+FAR_FACTOR = 1.1
+#: Default wall-clock cap of the search, seconds.
+TIME_LIMIT = 5.0
+#: A VRP route within this fraction of a limit is reported as ended by it.
+NEAR_LIMIT = 0.95
+#: Default iteration budget of the search (it stops at whichever comes first).
+ITERATIONS = 1000
+
+_MS = 1000.0  # PyVRP durations are integers: milliseconds
+
+
+@dataclass(frozen=True, eq=False)
+class VrpResult:
+    """What `vrp_sorties` found.
+
+    Attributes
+    ----------
+    sorties : list of Sortie
+        One per route, flown with real legs, each re-estimated. ``reason`` is ``"vrp: "`` and the
+        limit(s) the route comes within :data:`NEAR_LIMIT` of, or ``"vrp: shorter total"``.
+    total : float
+        Sum of their estimated times, seconds.
+    feasible : bool
+        Every sortie within ``max_flight_time`` and ``max_items`` by the re-estimate.
+    timings : dict
+        Seconds: ``matrix`` (clearance checks and legs), ``solve`` (PyVRP), ``sorties`` (legs and estimates).
+    pairs : dict
+        Pairs measured: ``clear`` (straight), ``legs`` (planned on the roadmap), ``estimated`` (the rest).
+    iterations : int
+        PyVRP iterations run.
+    """
+
+    sorties: list
+    total: float
+    feasible: bool
+    timings: dict
+    pairs: dict
+    iterations: int
+
+
+def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float = TIME_LIMIT, iterations: int = ITERATIONS,
+                neighbours: int = NEIGHBOURS) -> VrpResult:
+    """Solve the sortie problem of ``plan`` as a VRP, warm-started from ``split``.
+
+    Parameters
+    ----------
+    plan : Plan
+        Its ``scene`` (vehicle limits, camera) and ``legs`` (the leg planner) are used.
+    split : list of Sortie
+        The split's sorties (:func:`~missionplan.field.split_sorties`): the initial solution.
+    seed : int
+        PyVRP's seed; with the iteration budget reached first, the result is deterministic.
+    time_limit : float
+        Wall-clock cap of the search, seconds.
+    iterations : int
+        Iteration budget of the search.
+    neighbours : int
+        Nearest points per point whose legs are measured exactly (see the module docstring).
+
+    Returns
+    -------
+    VrpResult
+    """
+    import pyvrp
+    from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
+
+    scene = plan.scene
+    v = scene.vehicle
+    t0 = time.perf_counter()
+    L, clear, counts, nverts = _lengths(plan, neighbours)
+    k = len(scene.points)
+    speed = float(v.max_speed)
+    rise = float(scene.depot[2] - scene.start[2])
+    climb = float(rest_to_rest_time(rise, min(speed, CLIMB_SPEED)))
+    descent = float(rest_to_rest_time(rise, min(speed, DESCENT_SPEED)))
+    dur = rest_to_rest_time(L, speed)
+    dur[0, 1:] += climb
+    dur[1:, 0] += descent
+    np.fill_diagonal(dur, 0.0)
+    dur_ms = np.ceil(dur * _MS).astype(np.int64)
+    per_stop = _per_stop(scene)
+    items = nverts - 1
+    items[:, 1:] += per_stop
+    np.fill_diagonal(items, 0)
+    max_t = math.inf if v.max_flight_time is None else float(v.max_flight_time)
+    max_n = math.inf if v.max_items is None else int(v.max_items)
+    t_matrix = time.perf_counter() - t0
+
+    t1 = time.perf_counter()
+    X = np.vstack([scene.depot[None], scene.points])
+    locations = [pyvrp.Location(x=float(p[0]), y=float(p[1])) for p in X]
+    hold_ms = int(math.ceil(float(v.hold_time) * _MS))
+    clients = [pyvrp.Client(location=i + 1, service_duration=hold_ms) for i in range(k)]
+    depots = [pyvrp.Depot(location=0)]
+    fleet = min(k, 2 * len(split) + 2)
+    vt = pyvrp.VehicleType(
+        num_available=fleet,
+        shift_duration=int(math.floor(max_t * _MS)) if math.isfinite(max_t) else np.iinfo(np.int64).max,
+        max_distance=int(max_n - 3) if math.isfinite(max_n) else np.iinfo(np.int64).max,
+        unit_distance_cost=0,
+        unit_duration_cost=1,
+    )
+    data = pyvrp.ProblemData(locations, clients, depots, [vt], [items.astype(np.int64)], [dur_ms])
+    # Client i (0-based) is point i, at location 1 + i.
+    init = pyvrp.Solution(data, [[int(i) for i in s.order] for s in split])
+    stop = MultipleCriteria([MaxIterations(int(iterations)), MaxRuntime(float(time_limit))])
+    res = pyvrp.solve(data, stop, seed=int(seed), display=False, initial_solution=init)
+    best = res.best if res.best.is_feasible() else init
+    routes = [[int(a.idx) for a in r.schedule() if a.is_client()] for r in best.routes()]
+    routes = [r for r in routes if r]
+    t_solve = time.perf_counter() - t1
+
+    t2 = time.perf_counter()
+    sorties = [_route_sortie(plan, route, clear, per_stop) for route in routes]
+    total = float(sum(s.time for s in sorties))
+    feasible = all(s.time <= max_t and s.items <= max_n for s in sorties)
+    timings = {"matrix": t_matrix, "solve": t_solve, "sorties": time.perf_counter() - t2}
+    return VrpResult(sorties, total, feasible, timings, counts, int(res.num_iterations))
+
+
+def _per_stop(scene) -> int:
+    cam = scene.camera
+    return int(cam is not None) + int(cam is not None and bool(cam.trigger))
+
+
+def _lengths(plan, neighbours: int):
+    """Leg lengths (1 + k, 1 + k), index 0 the depot; the clear pairs; counts; vertices per leg."""
+    from scipy.spatial import cKDTree
+
+    from .polytope import segments_clearance_ok
+
+    scene = plan.scene
+    X = np.vstack([scene.depot[None], scene.points])
+    m = len(X)
+    k = m - 1
+    nn = min(int(neighbours), k - 1)
+    pairs = {(0, j) for j in range(1, m)}
+    if nn > 0:
+        _, idx = cKDTree(scene.points).query(scene.points, k=nn + 1)
+        for i, row in enumerate(np.atleast_2d(idx)):
+            for j in row:
+                if j != i:
+                    a, b = 1 + i, 1 + int(j)
+                    pairs.add((min(a, b), max(a, b)))
+    pairs = sorted(pairs)
+    P = np.array(pairs, int)
+    ok = segments_clearance_ok(scene.obstacle_set, X[P[:, 0]], X[P[:, 1]], scene.vehicle.clearance)
+    euclid = np.linalg.norm(X[:, None] - X[None], axis=2)
+    closure = getattr(getattr(plan.legs, "closure", None), "length", None)
+    if closure is not None and np.shape(closure) == (m, m):
+        L = np.maximum(FAR_FACTOR * np.asarray(closure, float), euclid)
+    else:
+        L = FAR_FACTOR * 3.0 * euclid + 1e3  # no roadmap lengths: discourage unmeasured pairs
+    nverts = np.full((m, m), 4, np.int64)  # unmeasured legs: a guess, re-checked on the flown sortie
+    a, b = P[ok, 0], P[ok, 1]
+    L[a, b] = L[b, a] = euclid[a, b]
+    nverts[a, b] = nverts[b, a] = 2
+    blocked = P[~ok]
+    if len(blocked):
+        polys = plan.legs.legs([(int(x) - 1, int(y) - 1) for x, y in blocked])
+        for (x, y), pl in zip(blocked, polys):
+            L[x, y] = L[y, x] = float(np.linalg.norm(np.diff(pl, axis=0), axis=1).sum())
+            nverts[x, y] = nverts[y, x] = len(pl)
+    clear = {(int(x) - 1, int(y) - 1) for x, y in P[ok]}
+    counts = {"clear": int(ok.sum()), "legs": int((~ok).sum()), "estimated": int(m * (m - 1) // 2 - len(P))}
+    return L, clear, counts, nverts
+
+
+def _route_sortie(plan, route, clear, per_stop) -> Sortie:
+    """The sortie flying ``route`` (point indices) from the depot and back, with real legs."""
+    scene = plan.scene
+    stops = [DEPOT, *route, DEPOT]
+    pairs = list(zip(stops[:-1], stops[1:]))
+
+    def pos(x):
+        return np.asarray(scene.depot if x == DEPOT else scene.points[x], float)
+
+    need = [(a, b) for a, b in pairs if (min(a, b), max(a, b)) not in clear]
+    planned = dict(zip(need, plan.legs.legs(need))) if need else {}
+    pts, labels = [pos(DEPOT)], [-1]
+    for a, b in pairs:
+        pl = planned[(a, b)] if (a, b) in planned else np.array([pos(a), pos(b)])
+        pts.extend(np.asarray(pl, float)[1:])
+        labels.extend([-1] * (len(pl) - 2) + [b])
+    path = np.array(pts)
+    path_point = np.array(labels, int)
+    start = np.asarray(scene.start, float)
+    poly = np.vstack([start, path, start])
+    t = estimate_flight_time(poly, np.concatenate([[False], path_point >= 0, [False]]), scene.vehicle)
+    return Sortie(
+        order=np.asarray(route, int),
+        path=path,
+        path_point=path_point,
+        time=float(t),
+        length=float(np.linalg.norm(np.diff(poly, axis=0), axis=1).sum()),
+        items=3 + (len(path) - 1) + per_stop * len(route),
+        reason=_reason(scene, t, 3 + (len(path) - 1) + per_stop * len(route)),
+    )
+
+
+def _reason(scene, t: float, items: int) -> str:
+    """Why a VRP route ends: ``"vrp: "`` and the limits it is within :data:`NEAR_LIMIT` of, else ``"shorter total"``."""
+    v = scene.vehicle
+    why = []
+    if v.max_flight_time is not None and t >= NEAR_LIMIT * float(v.max_flight_time):
+        why.append("max_flight_time")
+    if v.max_items is not None and items >= NEAR_LIMIT * int(v.max_items):
+        why.append("max_items")
+    return "vrp: " + (" and ".join(why) if why else "shorter total")
+
