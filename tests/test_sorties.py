@@ -1,0 +1,204 @@
+"""Battery sorties end to end: split, VRP, the build CLI's OUT-i files, MAVSDK import, check."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from missionplan.cli import app
+from missionplan.cli.build import plan_sorties, sortie_paths, write_sorties
+from missionplan.examples import bridge, dump
+from missionplan.field import DEPOT, estimate_flight_time, split_sorties
+from missionplan.mission import from_plan
+from missionplan.plan import plan
+from missionplan.scene import parse_scene
+from missionplan.testing import assert_mission_clear
+
+runner = CliRunner()
+FRACTION = 0.4  # battery as a fraction of the unsplit tour's estimate: about three sorties
+
+
+def _tour_time(scene, p):
+    pp = np.asarray(p.path_point)
+    return estimate_flight_time(np.vstack([scene.start, p.path, scene.start]), np.r_[False, pp >= 0, False],
+                                scene.vehicle)
+
+
+@pytest.fixture(scope="module")
+def battery():
+    """Two-pylon bridge (60 points), planned once; its battery 40 % of the unsplit estimate."""
+    raw = bridge(2, 30)
+    scene = parse_scene(raw)
+    p = plan(scene)
+    T = _tour_time(scene, p)
+    raw["vehicle"]["max_flight_time"] = round(FRACTION * T, 1)
+    limited = parse_scene(raw)
+    return raw, limited, dataclasses.replace(p, scene=limited), T
+
+
+def _sortie_mission(p, s):
+    return from_plan(dataclasses.replace(p, path=s.path, path_point=s.path_point, order=s.order))
+
+
+def test_three_batteries_cover_every_point_once_within_the_battery_clear(battery):
+    """About three sorties; every point exactly once; each within max_flight_time by the same
+    estimate; every leg clear (fcl); the total within 5 % of the best of split and VRP."""
+    from missionplan.vrp import vrp_sorties
+
+    _, scene, p, T = battery
+    split = split_sorties(p.path, p.path_point, scene, p.legs.leg)
+    vrp = vrp_sorties(p, split, seed=0)
+    sorties, choice = plan_sorties(p, scene)
+    assert 3 <= len(sorties) <= 4, [s.time for s in sorties]
+    visits = np.concatenate([s.order for s in sorties])
+    assert np.array_equal(np.sort(visits), np.arange(len(scene.points))), visits
+    limit = scene.vehicle.max_flight_time
+    for s in sorties:
+        m = _sortie_mission(p, s)
+        t = estimate_flight_time(m.polyline, np.r_[False, False, m.stop, False], scene.vehicle)
+        assert t == pytest.approx(s.time) and t <= limit, (t, limit)
+        assert_mission_clear(m, scene)
+        assert np.allclose(s.path[0], scene.depot) and np.allclose(s.path[-1], scene.depot)
+    split_total = sum(s.time for s in split)
+    best = min(split_total, vrp.total if vrp.feasible else np.inf)
+    total = sum(s.time for s in sorties)
+    assert total <= 1.05 * best, f"total {total:.1f} s; split {split_total:.1f} s, VRP {vrp.total:.1f} s (unsplit {T:.1f} s)"
+    assert choice["split_total_time"] == pytest.approx(split_total, abs=0.06)
+    assert choice["method"] == ("vrp" if vrp.feasible and vrp.total < split_total else "split")
+
+
+def test_vrp_sorties_are_feasible_and_no_worse_than_its_warm_start(battery):
+    """The VRP, seeded with the split, returns routes visiting each point once, each re-estimated
+    within the battery, with the legs between them clear."""
+    from missionplan.vrp import vrp_sorties
+
+    _, scene, p, _ = battery
+    split = split_sorties(p.path, p.path_point, scene, p.legs.leg)
+    vrp = vrp_sorties(p, split, seed=0)
+    assert vrp.feasible
+    visits = np.concatenate([s.order for s in vrp.sorties])
+    assert np.array_equal(np.sort(visits), np.arange(len(scene.points)))
+    for s in vrp.sorties:
+        assert s.time <= scene.vehicle.max_flight_time
+        assert_mission_clear(_sortie_mission(p, s), scene)
+    assert vrp.pairs["clear"] > 0 and vrp.pairs["legs"] > 0
+    assert vrp.total <= 1.001 * sum(s.time for s in split), (vrp.total, sum(s.time for s in split))
+
+
+def test_build_writes_sortie_files_mavsdk_imports_and_check_passes(tmp_path, battery):
+    """build -o OUT.plan writes OUT-1.plan..OUT-n.plan (not OUT.plan); MAVSDK imports each;
+    `missionplan check` passes on each; --json lists the sorties and both totals."""
+    from missionplan.export.mavsdk import mavsdk_import_plan
+
+    raw = dict(battery[0])
+    raw["camera"] = {"trigger": True, "gimbal_pitch": "auto"}
+    raw["geofence"] = {"margin": 5.0}
+    scene_file = tmp_path / "bridge.yaml"
+    scene_file.write_text(dump(raw))
+    out = tmp_path / "bridge.plan"
+    r = runner.invoke(app, ["build", str(scene_file), "-o", str(out), "--json"])
+    assert r.exit_code == 0, r.output + r.stderr
+    rep = json.loads(r.stdout)
+    n = len(rep["sorties"])
+    assert n >= 3 and not out.exists()
+    files = sortie_paths(out, n)
+    assert [row["file"] for row in rep["sorties"]] == [str(f) for f in files]
+    assert not sortie_paths(out, n + 1)[-1].exists()
+    assert sum(row["points"] for row in rep["sorties"]) == len(raw["inspection_points"])
+    c = rep["sortie_choice"]
+    assert c["method"] in ("split", "vrp") and c["split_total_time"] > 0 and c["vrp_total_time"] > 0
+    assert "max_flight_time" in c["reason"]
+    for row, f in zip(rep["sorties"], files):
+        items = mavsdk_import_plan(f)
+        assert len(items) == row["items"], (f, len(items), row)
+        chk = runner.invoke(app, ["check", str(f), "--scene", str(scene_file), "--json"])
+        assert chk.exit_code == 0, chk.output
+        assert json.loads(chk.stdout)["passed"]
+    text = runner.invoke(app, ["build", str(scene_file)])
+    assert text.exit_code == 0 and "sorties" in text.stdout and "split" in text.stdout and "vrp" in text.stdout
+
+
+def test_point_beyond_one_battery_is_a_clear_error(tmp_path, battery):
+    """A point whose there-and-back alone exceeds the battery: exit 1, one line naming it, no file."""
+    raw = dict(battery[0])
+    raw["inspection_points"] = list(raw["inspection_points"]) + [{"position": [45.0, -3.0, 6.0], "name": "far-end"}]
+    scene = parse_scene(raw)
+    # Battery: above every other point's there-and-back, below this one's.
+    p = plan(dataclasses.replace(scene, vehicle=dataclasses.replace(scene.vehicle, max_flight_time=None)))
+    rt = []
+    for i in range(len(scene.points)):
+        pl = np.vstack([p.legs.leg(DEPOT, i), p.legs.leg(i, DEPOT)[1:]])
+        stops = np.zeros(len(pl) + 2, bool)
+        stops[len(p.legs.leg(DEPOT, i))] = True
+        rt.append(estimate_flight_time(np.vstack([scene.start, pl, scene.start]), stops, scene.vehicle))
+    rt = np.array(rt)
+    assert int(np.argmax(rt)) == len(scene.points) - 1, rt
+    raw["vehicle"]["max_flight_time"] = round(float((rt[-1] + np.sort(rt)[-2]) / 2), 1)
+    scene_file = tmp_path / "far.yaml"
+    scene_file.write_text(dump(raw))
+    out = tmp_path / "far.plan"
+    r = runner.invoke(app, ["build", str(scene_file), "-o", str(out)])
+    assert r.exit_code == 1, (r.exit_code, r.output)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "'far-end'" in lines[0] and "max_flight_time" in lines[0], r.stderr
+    assert not list(tmp_path.glob("far*.plan")) and not list(tmp_path.glob(".far*"))
+
+
+def test_max_items_splits_and_each_file_fits(tmp_path, battery):
+    """max_items alone splits the mission: every sortie file within it, the reason says so."""
+    from missionplan.export.mavsdk import mavsdk_import_plan
+
+    raw = dict(battery[0])
+    raw["vehicle"] = {k: v for k, v in raw["vehicle"].items() if k != "max_flight_time"}
+    raw["vehicle"]["max_items"] = 30
+    scene_file = tmp_path / "items.yaml"
+    scene_file.write_text(dump(raw))
+    out = tmp_path / "items.plan"
+    r = runner.invoke(app, ["build", str(scene_file), "-o", str(out), "--json"])
+    assert r.exit_code == 0, r.output + r.stderr
+    rep = json.loads(r.stdout)
+    assert len(rep["sorties"]) >= 3 and "max_items" in rep["sortie_choice"]["reason"]
+    assert any("max_items" in row["reason"] for row in rep["sorties"])
+    for f in sortie_paths(out, len(rep["sorties"])):
+        assert len(mavsdk_import_plan(f)) <= 30
+
+
+def test_no_limits_build_is_unchanged(tmp_path, battery):
+    """Without the limits: one OUT.plan, no sortie keys in the report."""
+    raw = dict(battery[0])
+    raw["vehicle"] = {k: v for k, v in raw["vehicle"].items() if k != "max_flight_time"}
+    scene_file = tmp_path / "plain.yaml"
+    scene_file.write_text(dump(raw))
+    out = tmp_path / "plain.plan"
+    r = runner.invoke(app, ["build", str(scene_file), "-o", str(out), "--json"])
+    assert r.exit_code == 0, r.output + r.stderr
+    rep = json.loads(r.stdout)
+    assert "sorties" not in rep and "sortie_choice" not in rep
+    assert out.is_file() and not sortie_paths(out, 1)[0].exists()
+
+
+def test_sortie_files_are_all_or_none(tmp_path, battery, monkeypatch):
+    """A failure writing the second sortie leaves no sortie file and no temporary file behind."""
+    import missionplan.cli.build as b
+    from missionplan.errors import ExportError
+
+    _, scene, p, _ = battery
+    sorties = split_sorties(p.path, p.path_point, scene, p.legs.leg)
+    missions = [_sortie_mission(p, s) for s in sorties]
+    real = b.write_mission
+    calls = []
+
+    def flaky(m, path, sc=None):
+        calls.append(path)
+        if len(calls) == 2:
+            raise ExportError(f"output {str(path)!r}: cannot write (disk full)")
+        return real(m, path, sc)
+
+    monkeypatch.setattr(b, "write_mission", flaky)
+    with pytest.raises(ExportError):
+        write_sorties(missions, tmp_path / "x.plan", scene)
+    assert list(tmp_path.iterdir()) == []
