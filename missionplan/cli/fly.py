@@ -4,13 +4,16 @@ MAVLink flights (``--connect`` / ``--mavlink``) are delegated to
 ``missionplan.cli.fly_mavlink.fly_mavlink``, whose agreed signature is::
 
     fly_mavlink(mission: Path | None, scene: Path | None, connect: str | None,
-                sitl: bool, speedup: float, json_out: bool, model: Path | None) -> None
+                sitl: bool, speedup: float, json_out: bool, model: Path | None,
+                *, set_yaw_mode: bool = False, timeout: float = 10.0) -> None
 
-``mission`` is the MISSION argument when it is a mission file (None when it is
-a scene), ``scene`` the scene file (the argument or ``--scene``), ``sitl``
-asks for the built-in simulator behind a MAVLink face, ``speedup`` simulated
-seconds per wall second, ``model`` the ``--model`` YAML. It prints its own
-report and raises MissionPlanError on failure.
+``mission`` is the mission file to fly, ``scene`` the scene file (the
+argument or ``--scene``), ``sitl`` asks for the built-in simulator behind a
+MAVLink face, ``speedup`` simulated seconds per wall second, ``model`` the
+``--model`` YAML, ``set_yaw_mode`` and ``timeout`` the ``--set-yaw-mode`` and
+``--timeout`` options (as for ``missionplan upload``). When MISSION is a
+scene, this command plans it first and hands fly_mavlink a temporary .plan.
+It prints its own report and raises MissionPlanError on failure.
 """
 
 from __future__ import annotations
@@ -117,6 +120,11 @@ def fly(
                                           "simulator behind a MAVLink face).", rich_help_panel="MAVLink")] = False,
     speedup: Annotated[float, typer.Option("--speedup", min=0.01, help="Simulated seconds per wall second "
                                            "(MAVLink flights).", rich_help_panel="MAVLink")] = 1.0,
+    set_yaw_mode: Annotated[bool, typer.Option("--set-yaw-mode", help="On PX4, set MIS_YAWMODE to 0 so that the "
+                                               "vehicle follows the waypoints' yaw (MAVLink flights).",
+                                               rich_help_panel="MAVLink")] = False,
+    timeout: Annotated[float, typer.Option("--timeout", min=0.5, help="Seconds to wait for the vehicle and for "
+                                           "each request (MAVLink flights).", rich_help_panel="MAVLink")] = 10.0,
 ) -> None:
     """Fly MISSION and report its flight time (the paper's cost c), distance and clearance.
 
@@ -129,10 +137,8 @@ def fly(
     with fail_cleanly():
         is_scene = mission.suffix.lower() in _SCENE_SUFFIXES
         if connect or mavlink:
-            from .fly_mavlink import fly_mavlink
-
-            fly_mavlink(None if is_scene else mission, mission if is_scene else scene, connect, sitl, speedup,
-                        json_out, model)
+            _fly_mavlink(mission, scene, is_scene, connect, sitl, speedup, json_out, model,
+                         set_yaw_mode=set_yaw_mode, timeout=timeout)
             return
         if not sitl:
             raise MissionFileError("fly: choose --sitl (built-in simulator) or --connect URL (a MAVLink vehicle)")
@@ -160,6 +166,28 @@ def fly(
                                    f"({len(result.reached)} of {result.n_waypoints} waypoints reached)")
         if scn is not None:
             check_clearance(result, scn.vehicle.clearance)
+
+
+def _fly_mavlink(mission: Path, scene: Path | None, is_scene: bool, connect, sitl: bool, speedup: float,
+                 json_out: bool, model: Path | None, **kw) -> None:
+    """Hand a MAVLink flight to fly_mavlink; a scene is planned first into a temporary .plan."""
+    import tempfile
+
+    from .fly_mavlink import fly_mavlink
+
+    if not is_scene:
+        fly_mavlink(mission, scene, connect, sitl, speedup, json_out, model, **kw)
+        return
+    if scene is not None:
+        raise MissionFileError(f"--scene {scene}: not needed when MISSION is a scene ({mission})")
+    from ..export.qgc_plan import write_qgc_plan
+    from ..mission import from_plan
+    from ..plan import plan
+    from ..scene import load_scene
+
+    with tempfile.TemporaryDirectory(prefix="missionplan-fly-") as tmp:
+        plan_path = write_qgc_plan(from_plan(plan(load_scene(mission))), Path(tmp) / f"{mission.stem}.plan")
+        fly_mavlink(plan_path, mission, connect, sitl, speedup, json_out, model, **kw)
 
 
 def _run(params, start, wps, speed, dist, show: bool):
