@@ -7,6 +7,11 @@ Cases
   150 waypoints (every fifth an inspection stop, ~700 m, ~13 simulated
   minutes). Median wall time of 5 runs after one warm-up (numba compile /
   cache load excluded; reported separately).
+* ``plan cost: ...``: the bridge scene planned with ``planner.cost``
+  distance, time and simulated, with the default ``refine: true`` and with
+  the paper's plain Algorithm 1 (``refine: false``); ``wall_s`` is the
+  planning time (one run, after the warm-up), ``simulated_s`` the flight
+  time c of the resulting mission flown by :func:`missionplan.flight.fly_mission`.
 * ``leg_times``: 3000 random 2-3 point legs of 2-14 m (about the bridge's
   ``cost: simulated`` workload: 6 zones x 435 point pairs x 3 paths = 7830
   legs), median of 3 runs; the projected bridge time is 7830 / throughput.
@@ -60,6 +65,37 @@ def _bridge():
     return "bridge", mission.start, mission_waypoints(mission), float(mission.speed)
 
 
+def _cost_rows(params) -> list:
+    """One row per planner.cost (and refine on / off) on the bridge: planning wall time and simulated c."""
+    try:
+        import dataclasses
+
+        from missionplan.flight import fly_mission
+        from missionplan.mission import from_plan
+        from missionplan.plan import plan
+        from missionplan.scene import load_scene
+
+        scene = load_scene(ROOT / "missions" / "bridge.yaml")
+    except Exception as exc:
+        print(f"(cost rows skipped: {type(exc).__name__}: {exc})", file=sys.stderr)
+        return []
+    rows = []
+    for refine in (True, False):
+        for cost in ("distance", "time", "simulated"):
+            sc = dataclasses.replace(scene, planner=dataclasses.replace(scene.planner, cost=cost, refine=refine))
+            t0 = time.perf_counter()
+            p = plan(sc)
+            wall = time.perf_counter() - t0
+            r = fly_mission(from_plan(p), params=params)
+            sim = p.timings.get("simulate", 0.0)
+            rows.append({"case": f"plan cost: {cost}" + ("" if refine else ", refine: false"),
+                         "size": len(sc.points), "simulated_s": round(r.total_time, 2), "wall_s": round(wall, 3),
+                         "x_real_time": "", "per_s": "",
+                         "note": f"bridge L={p.length:.1f} m, c/(L/v)={r.total_time / r.nominal_time:.3f}"
+                         + (f", simulating legs {sim:.1f} s" if sim else "")})
+    return rows
+
+
 def main() -> None:
     params = sitl.QuadrotorParams()
     rows = []
@@ -96,6 +132,7 @@ def main() -> None:
                  "wall_s": round(wall, 4), "x_real_time": round(float(np.nansum(lt)) / wall, 1),
                  "per_s": round(len(legs) / wall, 1),
                  "note": f"bridge cost: simulated (7830 legs) ~ {7830 / (len(legs) / wall):.1f} s"})
+    rows += _cost_rows(params)
     rows.append({"case": "compile/cache load", "size": "", "simulated_s": "", "wall_s": round(warm, 3),
                  "x_real_time": "", "per_s": "", "note": "first calls in a fresh process"})
     try:
