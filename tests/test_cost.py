@@ -122,3 +122,9 @@ def test_alternatives_are_roadmap_paths_off_the_first_corridor():
             # some node of the alternative lies outside the first path's corridor
             assert not cost._near(c, legs.polylines[(a, b)], radius).all()
     assert found > 0
+
+
+def test_simulated_plan_is_deterministic():
+    a = _plan("simulated")
+    b = plan(_tiny("simulated"))
+    assert a.path.tobytes() == b.path.tobytes() and a.order.tolist() == b.order.tolist()
