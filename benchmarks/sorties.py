@@ -1,24 +1,26 @@
-"""Cost of splitting a tour into battery sorties (route first, cluster second).
+"""Cost of battery sorties: the optimal split of the tour against PyVRP.
 
-The bridge scene with 6, 24 and 48 pylons (``missionplan.examples.bridge``)
-is planned once each; its estimated flight time ``T`` is split for
-batteries of ``T / 2``, ``T / 3`` and ``T / 5`` (the tour itself for the
-unlimited case). Reported per case: sorties, total estimated time, its
-excess over the unsplit tour, the split's wall time (the stand-in
-legs below included) and the leg calls.
+The bridge scene (``missionplan.examples.bridge``, 30 points per pylon;
+default 48 pylons, 1,440 points; other counts on the command line) is
+planned once; its unsplit estimated flight time ``T`` is then split for
+batteries of ``T / 2``, ``T / 3`` and ``T / 5``, exactly as ``missionplan
+build`` does: `split_sorties` with the plan's roadmap legs (every return
+and re-entry leg planned in one batch first), then `vrp_sorties` warm-started
+from the split (default budget: 1,000 iterations or 5 s, seed 0).
 
-Return and re-entry legs: until the build command supplies its roadmap leg
-planner, this script uses the straight segment when it keeps clearance
-(exact check), else the shorter way along the tour's own path (clear by
-construction, longer). That is an upper bound on what roadmap legs give.
+Reported per case: sorties and total estimated time of each method, the
+excess of the kept one over the unsplit tour, the wall time of the split
+(legs included) and of the VRP (matrix, solve), its iterations, the pairs
+measured straight / planned on the roadmap / estimated, and the winner.
 
-Usage: ``python benchmarks/sorties.py [PYLONS ...]`` (default 6 24 48).
+Usage: ``python benchmarks/sorties.py [PYLONS ...]`` (default 48).
 Prints a table and writes ``benchmarks/results/sorties.csv``.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -31,35 +33,14 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 from missionplan.examples import bridge  # noqa: E402
 from missionplan.field import DEPOT, SortieError, estimate_flight_time, split_sorties  # noqa: E402
 from missionplan.plan import plan  # noqa: E402
-from missionplan.polytope import segments_clearance_ok  # noqa: E402
 from missionplan.scene import parse_scene  # noqa: E402
+from missionplan.vrp import vrp_sorties  # noqa: E402
 
-
-def fallback_leg(p):
-    """Straight when clear, else along the tour (see the module docstring)."""
-    scene = p.scene
-    path, pp = np.asarray(p.path), np.asarray(p.path_point)
-    where = {int(k): int(i) for i, k in enumerate(pp) if k >= 0}
-    calls = [0]
-
-    def pos(x):
-        return np.asarray(scene.depot if x == DEPOT else scene.points[x], float)
-
-    def leg(a, b):
-        calls[0] += 1
-        pa, pb = pos(a), pos(b)
-        if segments_clearance_ok(scene.obstacle_set, pa[None], pb[None], scene.vehicle.clearance)[0]:
-            return np.array([pa, pb])
-        x = where[b] if a == DEPOT else where[a]
-        forward, backward = path[: x + 1], path[x:][::-1]  # depot -> x along the tour, either way round
-        best = min((forward, backward), key=lambda q: float(np.linalg.norm(np.diff(q, axis=0), axis=1).sum()))
-        return best if a == DEPOT else best[::-1]
-
-    return leg, calls
+PARTS = (2, 3, 5)
 
 
 def main(argv=None) -> int:
-    counts = [int(a) for a in (sys.argv[1:] if argv is None else argv)] or [6, 24, 48]
+    counts = [int(a) for a in (sys.argv[1:] if argv is None else argv)] or [48]
     rows = []
     for pylons in counts:
         scene = parse_scene(bridge(n_pylons=pylons))
@@ -67,29 +48,46 @@ def main(argv=None) -> int:
         p = plan(scene)
         t_plan = time.perf_counter() - t0
         poly = np.vstack([scene.start, p.path, scene.start])
-        stops = np.r_[False, np.asarray(p.path_point) >= 0, False]
-        T = estimate_flight_time(poly, stops, scene.vehicle)
-        for parts in (1, 2, 3, 5):
-            import dataclasses
-
-            v = dataclasses.replace(scene.vehicle, max_flight_time=None if parts == 1 else T / parts)
+        T = estimate_flight_time(poly, np.r_[False, np.asarray(p.path_point) >= 0, False], scene.vehicle)
+        t0 = time.perf_counter()
+        p.legs.legs([(DEPOT, int(i)) for i in p.order])  # the return legs, as build does (cached after)
+        t_return = time.perf_counter() - t0
+        for parts in PARTS:
+            v = dataclasses.replace(scene.vehicle, max_flight_time=T / parts)
             s = dataclasses.replace(scene, vehicle=v, _prepared=scene._prepared)
-            leg, calls = fallback_leg(dataclasses.replace(p, scene=s))
+            q = dataclasses.replace(p, scene=s)
             t1 = time.perf_counter()
             try:
-                sorties = split_sorties(p.path, p.path_point, s, leg)
+                split = split_sorties(q.path, q.path_point, s, q.legs.leg)
             except SortieError as exc:
                 print(f"{pylons} pylons, battery T/{parts}: {exc}", flush=True)
                 continue
-            wall = time.perf_counter() - t1
-            total = sum(x.time for x in sorties)
+            t_split = time.perf_counter() - t1
+            vrp = vrp_sorties(q, split, seed=0)
+            st = sum(x.time for x in split)
+            won = "vrp" if vrp.feasible and vrp.total < st else "split"
+            kept = vrp.total if won == "vrp" else st
             rows.append({
-                "pylons": pylons, "points": len(scene.points), "plan_s": round(t_plan, 2),
-                "battery_s": "inf" if parts == 1 else round(T / parts, 1), "sorties": len(sorties),
-                "total_time_s": round(total, 1), "excess_pct": round(100 * (total / T - 1), 2),
-                "split_wall_s": round(wall, 4), "leg_calls": calls[0],
+                "pylons": pylons, "points": len(scene.points), "plan_s": round(t_plan, 1),
+                "unsplit_s": round(T, 1), "battery_s": round(T / parts, 1),
+                "split_sorties": len(split), "split_total_s": round(st, 1),
+                "split_wall_s": round(t_split + t_return, 2),
+                "vrp_sorties": len(vrp.sorties), "vrp_total_s": round(vrp.total, 1), "vrp_feasible": vrp.feasible,
+                "vrp_matrix_s": round(vrp.timings["matrix"], 2), "vrp_solve_s": round(vrp.timings["solve"], 2),
+                "vrp_iterations": vrp.iterations,
+                "pairs_clear": vrp.pairs["clear"], "pairs_legs": vrp.pairs["legs"], "pairs_estimated": vrp.pairs["estimated"],
+                "winner": won, "vrp_saving_pct": round(100 * (st - vrp.total) / st, 2),
+                "kept_excess_pct": round(100 * (kept / T - 1), 2),
             })
             print(rows[-1], flush=True)
+    if not rows:
+        return 1
+    keys = ["pylons", "battery_s", "split_sorties", "split_total_s", "split_wall_s", "vrp_sorties", "vrp_total_s",
+            "vrp_matrix_s", "vrp_solve_s", "vrp_iterations", "winner", "vrp_saving_pct", "kept_excess_pct"]
+    print()
+    print("  ".join(f"{k:>14}" for k in keys))
+    for r in rows:
+        print("  ".join(f"{str(r[k]):>14}" for k in keys))
     out = ROOT / "benchmarks" / "results" / "sorties.csv"
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("w", newline="") as fh:

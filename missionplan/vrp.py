@@ -29,13 +29,17 @@ its :data:`NEIGHBOURS` nearest (straight-line) points: the straight segment
 when it keeps ``vehicle.clearance`` (exact check,
 :func:`missionplan.polytope.segments_clearance_ok`; the roadmap leg of such
 a pair is that segment), else the leg the plan's
-:class:`~missionplan.plan.LegPlanner` plans on the roadmap. Every other
+:class:`~missionplan.plan.LegPlanner` plans on the roadmap. The legs the
+split's sorties fly (the tour's own legs between consecutive points, the
+return and re-entry legs) keep their own polylines and lengths, so the
+warm start is costed as flown. Every other
 pair costs :data:`FAR_FACTOR` times its roadmap shortest-path length (an
-estimate; planning all ``n^2 / 2`` legs takes minutes at 1,440 points). A
+estimate; planning all ``n^2 / 2`` legs would take about 40 minutes at
+1,440 points, 10 s at 360). A
 route that uses such a pair is flown with its real leg and re-estimated,
 and a route the re-estimate finds over a limit rejects the VRP result.
 
-Durations are whole milliseconds rounded up. Units: metres, seconds.
+Durations are whole milliseconds (rounded). Units: metres, seconds.
 """
 
 from __future__ import annotations
@@ -122,7 +126,8 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float = TIME_LIMIT, i
     scene = plan.scene
     v = scene.vehicle
     t0 = time.perf_counter()
-    L, clear, counts, nverts = _lengths(plan, neighbours)
+    known = _known_legs(split)
+    L, clear, counts, nverts = _lengths(plan, neighbours, known)
     k = len(scene.points)
     speed = float(v.max_speed)
     rise = float(scene.depot[2] - scene.start[2])
@@ -132,7 +137,7 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float = TIME_LIMIT, i
     dur[0, 1:] += climb
     dur[1:, 0] += descent
     np.fill_diagonal(dur, 0.0)
-    dur_ms = np.ceil(dur * _MS).astype(np.int64)
+    dur_ms = np.rint(dur * _MS).astype(np.int64)
     per_stop = _per_stop(scene)
     items = nverts - 1
     items[:, 1:] += per_stop
@@ -144,13 +149,13 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float = TIME_LIMIT, i
     t1 = time.perf_counter()
     X = np.vstack([scene.depot[None], scene.points])
     locations = [pyvrp.Location(x=float(p[0]), y=float(p[1])) for p in X]
-    hold_ms = int(math.ceil(float(v.hold_time) * _MS))
+    hold_ms = int(round(float(v.hold_time) * _MS))
     clients = [pyvrp.Client(location=i + 1, service_duration=hold_ms) for i in range(k)]
     depots = [pyvrp.Depot(location=0)]
     fleet = min(k, 2 * len(split) + 2)
     vt = pyvrp.VehicleType(
         num_available=fleet,
-        shift_duration=int(math.floor(max_t * _MS)) if math.isfinite(max_t) else np.iinfo(np.int64).max,
+        shift_duration=int(round(max_t * _MS)) if math.isfinite(max_t) else np.iinfo(np.int64).max,
         max_distance=int(max_n - 3) if math.isfinite(max_n) else np.iinfo(np.int64).max,
         unit_distance_cost=0,
         unit_duration_cost=1,
@@ -166,7 +171,7 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float = TIME_LIMIT, i
     t_solve = time.perf_counter() - t1
 
     t2 = time.perf_counter()
-    sorties = [_route_sortie(plan, route, clear, per_stop) for route in routes]
+    sorties = [_route_sortie(plan, route, clear, known, per_stop) for route in routes]
     total = float(sum(s.time for s in sorties))
     feasible = all(s.time <= max_t and s.items <= max_n for s in sorties)
     timings = {"matrix": t_matrix, "solve": t_solve, "sorties": time.perf_counter() - t2}
@@ -178,7 +183,22 @@ def _per_stop(scene) -> int:
     return int(cam is not None) + int(cam is not None and bool(cam.trigger))
 
 
-def _lengths(plan, neighbours: int):
+def _known_legs(split) -> dict:
+    """``(a, b) -> polyline`` of every leg flown by the split's sorties (the tour's own legs among them)."""
+    known = {}
+    for s in split:
+        stops = np.flatnonzero(s.path_point >= 0)
+        ends = np.r_[0, stops, len(s.path) - 1]
+        labels = np.r_[DEPOT, s.path_point[stops], DEPOT]
+        for u in range(len(ends) - 1):
+            a, b = int(labels[u]), int(labels[u + 1])
+            pl = s.path[ends[u] : ends[u + 1] + 1]
+            known[(a, b)] = pl
+            known.setdefault((b, a), pl[::-1])
+    return known
+
+
+def _lengths(plan, neighbours: int, known: dict):
     """Leg lengths (1 + k, 1 + k), index 0 the depot; the clear pairs; counts; vertices per leg."""
     from scipy.spatial import cKDTree
 
@@ -217,11 +237,15 @@ def _lengths(plan, neighbours: int):
             L[x, y] = L[y, x] = float(np.linalg.norm(np.diff(pl, axis=0), axis=1).sum())
             nverts[x, y] = nverts[y, x] = len(pl)
     clear = {(int(x) - 1, int(y) - 1) for x, y in P[ok]}
+    for (x, y), pl in known.items():  # the split's own legs where not straight: the warm start costed as flown
+        if (min(x, y), max(x, y)) not in clear:
+            L[x + 1, y + 1] = float(np.linalg.norm(np.diff(pl, axis=0), axis=1).sum())
+            nverts[x + 1, y + 1] = len(pl)
     counts = {"clear": int(ok.sum()), "legs": int((~ok).sum()), "estimated": int(m * (m - 1) // 2 - len(P))}
     return L, clear, counts, nverts
 
 
-def _route_sortie(plan, route, clear, per_stop) -> Sortie:
+def _route_sortie(plan, route, clear, known, per_stop) -> Sortie:
     """The sortie flying ``route`` (point indices) from the depot and back, with real legs."""
     scene = plan.scene
     stops = [DEPOT, *route, DEPOT]
@@ -230,11 +254,20 @@ def _route_sortie(plan, route, clear, per_stop) -> Sortie:
     def pos(x):
         return np.asarray(scene.depot if x == DEPOT else scene.points[x], float)
 
-    need = [(a, b) for a, b in pairs if (min(a, b), max(a, b)) not in clear]
+    def straight(a, b):
+        return (min(a, b), max(a, b)) in clear
+
+    need = [(a, b) for a, b in pairs if not straight(a, b) and (a, b) not in known]
     planned = dict(zip(need, plan.legs.legs(need))) if need else {}
     pts, labels = [pos(DEPOT)], [-1]
     for a, b in pairs:
-        pl = planned[(a, b)] if (a, b) in planned else np.array([pos(a), pos(b)])
+        # The leg the matrix costed: straight when clear, else the split's own, else the roadmap's.
+        if straight(a, b):
+            pl = np.array([pos(a), pos(b)])
+        elif (a, b) in known:
+            pl = known[(a, b)]
+        else:
+            pl = planned[(a, b)]
         pts.extend(np.asarray(pl, float)[1:])
         labels.extend([-1] * (len(pl) - 2) + [b])
     path = np.array(pts)

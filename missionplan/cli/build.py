@@ -125,6 +125,7 @@ def plan_sorties(p, scene):
         "vrp_total_time": round(vrp.total, 1),
         "vrp_sorties": len(vrp.sorties),
         "vrp_feasible": bool(vrp.feasible),
+        "vrp_iterations": int(vrp.iterations),
         "saving_pct": round(100.0 * (split_total - vrp.total) / split_total, 2),
         "reason": _split_reason(p, scene),
     }
