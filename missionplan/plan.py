@@ -344,7 +344,7 @@ def _zone_order(scene, zone: Zone, rng, clock, solver, say):
     t = time.perf_counter()
     order = hamiltonian_path(weights, solver=solver)
     clock.add("tsp", t)
-    return rm, legs, order
+    return rm, legs, order, weights
 
 
 def _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring=None):
@@ -370,11 +370,12 @@ def _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring=None):
       windows with fixed ends.
     """
     n = len(scene.points)
-    views, zone_legs, units_whole = [], [], []
+    views, zone_legs, units_whole, zone_weight = [], [], [], []
     where = np.empty(n, int)
     local = np.empty(n, int)
     for z, (zone, rng) in enumerate(zip(zones, rngs)):
-        rm, legs, order = _zone_order(scene, zone, rng, clock, solver, say)
+        rm, legs, order, weights = _zone_order(scene, zone, rng, clock, solver, say)
+        zone_weight.append(weights)
         views.append(RoadmapView(zone.label, rm.nodes, rm.edges, rm.n_terminals))
         zone_legs.append(legs)
         where[zone.points] = z
@@ -398,6 +399,10 @@ def _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring=None):
         idx = 1 + zone.points
         D[np.ix_(idx, idx)] = np.minimum(D[np.ix_(idx, idx)], zone_legs[z].length)
     D = global_weights(scene, D)
+    if scene.planner.cost != "distance":  # the zones' own weights (times) inside each zone
+        for z, zone in enumerate(zones):
+            idx = 1 + zone.points
+            D[np.ix_(idx, idx)] = np.minimum(D[np.ix_(idx, idx)], zone_weight[z])
     clock.add("paths", t)
     t = time.perf_counter()
     say("global tour")
