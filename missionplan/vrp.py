@@ -52,18 +52,29 @@ import numpy as np
 
 from .field import CLIMB_SPEED, DEPOT, DESCENT_SPEED, Sortie, estimate_flight_time, rest_to_rest_time
 
-__all__ = ["VrpResult", "vrp_sorties", "NEIGHBOURS", "FAR_FACTOR", "TIME_LIMIT", "ITERATIONS", "NEAR_LIMIT"]
+__all__ = ["VrpResult", "vrp_sorties", "iteration_budget", "NEIGHBOURS", "FAR_FACTOR", "TIME_LIMIT", "ITERATIONS", "NEAR_LIMIT"]
 
 #: Nearest points per point whose legs are measured exactly.
 NEIGHBOURS = 40
 #: Factor on the roadmap shortest-path length of pairs that are not measured.
 FAR_FACTOR = 1.1
-#: Default wall-clock cap of the search, seconds.
-TIME_LIMIT = 5.0
+#: No wall-clock cap: a cap would make the result depend on the machine's
+#: speed, and the same scene and seed must give the same mission. The
+#: iteration budget (:func:`iteration_budget`) bounds the time instead.
+TIME_LIMIT = None
 #: A VRP route within this fraction of a limit is reported as ended by it.
 NEAR_LIMIT = 0.95
-#: Default iteration budget of the search (it stops at whichever comes first).
+#: Iteration budget of the search on small scenes; see :func:`iteration_budget`.
 ITERATIONS = 1000
+
+
+def iteration_budget(n_points: int) -> int:
+    """Search iterations for ``n_points`` clients: 1000 up to 200 points, fewer beyond.
+
+    PyVRP's iteration cost grows about linearly with the clients; this keeps
+    the search near 5 s on a 2-core machine (48 pylons, 1440 points: 138).
+    """
+    return int(max(50, min(ITERATIONS, 200_000 // max(n_points, 1))))
 
 _MS = 1000.0  # PyVRP durations are integers: milliseconds
 
@@ -97,7 +108,7 @@ class VrpResult:
     iterations: int
 
 
-def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float = TIME_LIMIT, iterations: int = ITERATIONS,
+def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_LIMIT, iterations: int | None = None,
                 neighbours: int = NEIGHBOURS) -> VrpResult:
     """Solve the sortie problem of ``plan`` as a VRP, warm-started from ``split``.
 
@@ -108,11 +119,11 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float = TIME_LIMIT, i
     split : list of Sortie
         The split's sorties (:func:`~missionplan.field.split_sorties`): the initial solution.
     seed : int
-        PyVRP's seed; with the iteration budget reached first, the result is deterministic.
-    time_limit : float
-        Wall-clock cap of the search, seconds.
-    iterations : int
-        Iteration budget of the search.
+        PyVRP's seed: the same seed and budget give the same routes.
+    time_limit : float or None
+        Optional wall-clock cap, seconds (default none: a cap breaks determinism).
+    iterations : int or None
+        Iteration budget (default :func:`iteration_budget` of the point count).
     neighbours : int
         Nearest points per point whose legs are measured exactly (see the module docstring).
 
@@ -163,7 +174,11 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float = TIME_LIMIT, i
     data = pyvrp.ProblemData(locations, clients, depots, [vt], [items.astype(np.int64)], [dur_ms])
     # Client i (0-based) is point i, at location 1 + i.
     init = pyvrp.Solution(data, [[int(i) for i in s.order] for s in split])
-    stop = MultipleCriteria([MaxIterations(int(iterations)), MaxRuntime(float(time_limit))])
+    budget = iteration_budget(len(scene.points)) if iterations is None else int(iterations)
+    criteria = [MaxIterations(budget)]
+    if time_limit is not None:
+        criteria.append(MaxRuntime(float(time_limit)))
+    stop = MultipleCriteria(criteria)
     res = pyvrp.solve(data, stop, seed=int(seed), display=False, initial_solution=init)
     best = res.best if res.best.is_feasible() else init
     routes = [[int(a.idx) for a in r.schedule() if a.is_client()] for r in best.routes()]
