@@ -178,6 +178,8 @@ def build(
 
             view_format(view)
         sc = load_scene(scene)
+        if output is not None and sc.origin is None:  # refuse before planning, not after
+            raise ExportError(f"origin: the scene has no `origin`; {output.suffix} files are geodetic and need it")
         params = sc.planner
         if seed is not None:
             params = dataclasses.replace(params, seed=seed)
