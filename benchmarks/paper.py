@@ -33,14 +33,18 @@ from missionplan import examples
 from missionplan.plan import plan
 from missionplan.scene import parse_scene
 n, method = int(sys.argv[1]), sys.argv[2]
-p = plan(parse_scene(examples.bridge(n, 30)), method=method)
+raw = examples.bridge(n, 30)
+if method == "paper":  # the paper's plain Algorithm 1: hierarchical without the refinement
+    raw.setdefault("planner", {})["refine"] = False
+p = plan(parse_scene(raw), method="flat" if method == "flat" else "hierarchical")
 t = p.timings
-print(json.dumps({"t_graph": t["graph"], "t_paths": t["paths"], "t_tsp": t["tsp"], "t_total": t["total"],
+print(json.dumps({"t_graph": t["graph"], "t_paths": t["paths"], "t_tsp": t["tsp"], "t_bound": t["bound"],
+                  "t_total": t["total"],
                   "length": p.length, "lower_bound": p.lower_bound, "ratio": p.ratio,
                   "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
 """
 
-FIELDS = ("pylons", "points", "method", "t_graph", "t_paths", "t_tsp", "t_total", "length", "lower_bound",
+FIELDS = ("pylons", "points", "method", "t_graph", "t_paths", "t_tsp", "t_bound", "t_total", "length", "lower_bound",
           "ratio", "peak_mb", "paper_t_total", "paper_ratio", "paper_length")
 
 
@@ -77,7 +81,7 @@ def main(argv=None) -> int:
     head = "  ".join(f"{f:>13}" for f in FIELDS)
     print(head)
     for n in args.pylons:
-        for method in ("hierarchical", "flat"):
+        for method in ("hierarchical", "paper", "flat"):
             if method == "flat" and n > FLAT_LIMIT and not args.all:
                 continue
             row = median_case(n, method, max(1, args.repeat))
@@ -88,6 +92,14 @@ def main(argv=None) -> int:
         w = csv.DictWriter(fh, fieldnames=FIELDS)
         w.writeheader()
         w.writerows(rows)
+    by = {(r["pylons"], r["method"]): r for r in rows}
+    for n in args.pylons:
+        if (n, "hierarchical") in by and (n, "flat") in by:
+            h, f = by[(n, "hierarchical")], by[(n, "flat")]
+            print(f"{n} pylons: hierarchical / flat tour {h['length'] / f['length']:.4f}, "
+                  f"planning time flat / hierarchical {f['t_total'] / h['t_total']:.1f}x")
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    print(f"commit {commit or 'unknown'}")
     print(f"paper (6 pylons, 180 points): hierarchical {PAPER['hierarchical_s']} s, flat {PAPER['flat_s'] / 3600:.1f} h, "
           f"ratio {PAPER['ratio']}, length {PAPER['length_m']:.0f} m; wrote {args.out}")
     return 0
