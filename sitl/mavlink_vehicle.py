@@ -869,9 +869,16 @@ class MavlinkVehicle:
                                                  0.0, 0.0, 0.0), link)
 
     def _state_changed(self) -> None:
-        """Send heartbeat and landed state now: a fast simulation must not hide a change between beats."""
+        """Send heartbeat, landed state and position now: a fast simulation must not hide a change.
+
+        The position goes too: at a large speedup GLOBAL_POSITION_INT comes
+        only every ``speedup / 50`` simulated seconds, and a client's last one
+        would otherwise be from the descent, metres above and beside the
+        touchdown point (the landing offset a client reports).
+        """
         self._next.pop("heartbeat", None)
         self._next.pop("status", None)
+        self._next.pop("position", None)
 
     def _telemetry(self, now: float) -> None:
         A = mavlink
