@@ -41,15 +41,17 @@ def integer_weights(D: np.ndarray, cap: int = WEIGHT_CAP) -> np.ndarray:
     return np.rint(D * scale).astype(np.int64)
 
 
-def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20) -> list:
+def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20, max_candidates: int | None = None) -> list:
     """LKH-3 (elkai) on an integer matrix; closed tour from node 0.
 
     elkai's ``DistanceMatrix.solve_tsp`` fixes LKH's MAX_TRIALS to the
     dimension; on our instances 20 trials give the same tours several times
     faster (bridge, 181 nodes: about 0.2 s instead of 0.55 s, identical
     tour), so the problem is handed to elkai's LKH entry point directly with
-    that parameter. (Turning LKH's subgradient ascent off as well is faster
-    still, but made the forced-edge global tour 12 % longer.) LKH's
+    that parameter, and up to 400 nodes 4 candidate edges per node instead
+    of 5 (bridge: 0.12 s instead of 0.38 s, a Euclidean tour 0.02 % longer;
+    at 1441 nodes 4 candidates gave a 9 % longer tour, so LKH's 5 stay there). Turning LKH's subgradient ascent off as
+    well is faster still, but made the forced-edge global tour 12 % longer. LKH's
     own fixed seed keeps it deterministic.
     """
     n = len(W)
@@ -58,12 +60,14 @@ def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20) -> list:
     from elkai import _elkai
 
     W = np.asarray(W, np.int64)
+    if max_candidates is None:
+        max_candidates = 4 if n <= 400 else 5
     kind = "TSP" if np.array_equal(W, W.T) else "ATSP"
     body = "\n".join(" ".join(map(str, row)) for row in W.tolist())
     problem = (f"TYPE : {kind}\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
                f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\n")
     params = (f"RUNS = {int(runs)}\nMAX_TRIALS = {min(n, int(max_trials))}\n"
-              "PROBLEM_FILE = :stdin:\n")
+              f"MAX_CANDIDATES = {int(max_candidates)}\nPROBLEM_FILE = :stdin:\n")
     tour = [int(v) - 1 for v in _elkai.solve_problem(params, problem)]
     return tour + [tour[0]]
 
