@@ -61,14 +61,10 @@ def cli(*args, timeout=60, **kw) -> subprocess.CompletedProcess:
 
 
 class VehicleProcess:
-    """``missionplan sitl`` (or the stand-in simulator when the real one cannot load) as a subprocess."""
+    """``missionplan sitl`` as a subprocess, as a user starts it."""
 
     def __init__(self, *args, exit_after_landing=True):
-        real = real_sitl_available()
-        if real:
-            cmd = [sys.executable, "-c", "from missionplan.cli import main; main()", "sitl", *map(str, args)]
-        else:
-            cmd = [sys.executable, "-m", "tests.mavlink.vehicle_main", *map(str, args)]
+        cmd = [sys.executable, "-c", "from missionplan.cli import main; main()", "sitl", *map(str, args)]
         if exit_after_landing:
             cmd.append("--exit-after-landing")
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,

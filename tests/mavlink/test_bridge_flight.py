@@ -18,7 +18,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from tests.mavlink.common import ROOT, VehicleProcess, cli, free_port, real_sitl_available  # noqa: E402
+from tests.mavlink.common import ROOT, VehicleProcess, cli, free_port  # noqa: E402
 
 pytestmark = pytest.mark.timeout(240)
 
@@ -76,7 +76,6 @@ def _same_f32(a: float, b: float) -> bool:
     return float(np.float32(a)) == b
 
 
-@pytest.mark.skipif(not real_sitl_available(), reason="needs the sitl simulator (plain fly --sitl compares with it)")
 def test_bridge_mission_over_mavlink_two_processes(tmp_path):
     """Build the bridge mission, fly it through MAVSDK against ``missionplan sitl`` and compare.
 

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from tests.mavlink.common import HOME, VehicleProcess, cli, free_port, real_sitl_available
+from tests.mavlink.common import HOME, VehicleProcess, cli, free_port
 
 pytestmark = pytest.mark.timeout(150)
 
@@ -30,7 +30,6 @@ def test_fly_sitl_mavlink_plans_a_scene():
     assert rep["landing_offset_m"] < 0.2
 
 
-@pytest.mark.skipif(not real_sitl_available(), reason="needs `missionplan sitl` (its --yaw-mode)")
 def test_fly_connect_plans_a_scene_and_passes_set_yaw_mode():
     """fly --connect URL SCENE.yaml --set-yaw-mode against a vehicle started with MIS_YAWMODE = 1."""
     port = free_port()

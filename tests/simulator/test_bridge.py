@@ -9,8 +9,6 @@ import missionplan.mission
 
 ROOT = Path(__file__).resolve().parents[2]
 
-pytestmark = pytest.mark.skipif(not hasattr(missionplan.mission, "from_plan"),
-                                reason="missionplan.mission.from_plan not written yet")
 
 
 def test_bridge_mission_flies_every_stop_in_order_within_bounds():
