@@ -40,6 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .fclgeom import fcl_convex, fcl_segment
+
 from .errors import MissionFileError
 from .field import estimate_flight_time, mission_item_count
 
@@ -177,36 +179,6 @@ def _from_flight_plan(fp, scene) -> _Flown:
 # ----------------------------------------------------------------------------
 
 
-def _fcl_convex(poly):
-    import fcl
-
-    tris = np.asarray(poly.triangles, int)
-    faces = np.c_[np.full(len(tris), 3), tris].ravel()
-    return fcl.CollisionObject(fcl.Convex(np.asarray(poly.vertices, float), len(tris), faces), fcl.Transform())
-
-
-def _rotation_z_to(d: np.ndarray) -> np.ndarray:
-    """Rotation taking the z axis to the unit vector ``d`` (Rodrigues)."""
-    ez = np.array([0.0, 0.0, 1.0])
-    v = np.cross(ez, d)
-    s = float(np.linalg.norm(v))
-    c = float(d @ ez)
-    if s < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + K + K @ K * ((1.0 - c) / (s * s))
-
-
-def _segment_object(a: np.ndarray, b: np.ndarray):
-    import fcl
-
-    d = b - a
-    L = float(np.linalg.norm(d))
-    if L < 1e-9:
-        return fcl.CollisionObject(fcl.Sphere(_CAPSULE_RADIUS), fcl.Transform(np.eye(3), a))
-    return fcl.CollisionObject(fcl.Capsule(_CAPSULE_RADIUS, L), fcl.Transform(_rotation_z_to(d / L), (a + b) / 2))
-
-
 def leg_clearances(polyline, scene, *, horizon: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Distance of every leg ``polyline[i] -> polyline[i + 1]`` to the nearest obstacle, by python-fcl.
 
@@ -251,12 +223,12 @@ def leg_clearances(polyline, scene, *, horizon: float | None = None) -> tuple[np
         cand = np.flatnonzero(box_d[i] <= horizon)
         if not len(cand):
             continue
-        seg = _segment_object(a[i], b[i])
+        seg = fcl_segment(a[i], b[i], _CAPSULE_RADIUS)
         for j in cand[np.argsort(box_d[i, cand], kind="stable")]:
             if box_d[i, j] >= dist[i]:
                 break
             if j not in convex:
-                convex[j] = _fcl_convex(obs[j].polytope)
+                convex[j] = fcl_convex(obs[j].polytope)
             res = fcl.DistanceResult()
             d = fcl.distance(seg, convex[j], req, res)
             d = 0.0 if d < 0 else d + _CAPSULE_RADIUS

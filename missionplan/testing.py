@@ -10,42 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .fclgeom import fcl_convex, fcl_segment
+
 __all__ = ["fcl_convex", "fcl_leg_distances", "assert_mission_clear", "assert_visits_once"]
 
 #: Radius of the thin capsule standing for a leg, metres (added back to fcl's distance).
 CAPSULE_RADIUS = 1e-5
-
-
-def fcl_convex(poly):
-    """``fcl.CollisionObject`` of a polytope's vertices and surface triangles."""
-    import fcl
-
-    tris = np.asarray(poly.triangles, int)
-    faces = np.c_[np.full(len(tris), 3), tris].ravel()
-    shape = fcl.Convex(np.asarray(poly.vertices, float), len(tris), faces)
-    return fcl.CollisionObject(shape, fcl.Transform())
-
-
-def _z_to(d: np.ndarray) -> np.ndarray:
-    """Rotation matrix taking +z to the unit vector ``d``."""
-    z = np.array([0.0, 0.0, 1.0])
-    v = np.cross(z, d)
-    s = float(np.linalg.norm(v))
-    c = float(d @ z)
-    if s < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + K + K @ K * ((1.0 - c) / s**2)
-
-
-def _leg_object(a: np.ndarray, b: np.ndarray):
-    import fcl
-
-    d = b - a
-    L = float(np.linalg.norm(d))
-    if L < 1e-9:
-        return fcl.CollisionObject(fcl.Sphere(CAPSULE_RADIUS), fcl.Transform(np.eye(3), a))
-    return fcl.CollisionObject(fcl.Capsule(CAPSULE_RADIUS, L), fcl.Transform(_z_to(d / L), (a + b) / 2))
 
 
 def fcl_leg_distances(polyline, polytopes) -> np.ndarray:
@@ -60,7 +30,7 @@ def fcl_leg_distances(polyline, polytopes) -> np.ndarray:
     out = np.zeros((max(len(p) - 1, 0), len(objs)))
     req = fcl.DistanceRequest(enable_nearest_points=False)
     for i in range(len(out)):
-        leg = _leg_object(p[i], p[i + 1])
+        leg = fcl_segment(p[i], p[i + 1], CAPSULE_RADIUS)
         for j, ob in enumerate(objs):
             d = fcl.distance(leg, ob, req, fcl.DistanceResult())
             out[i, j] = 0.0 if d < 0 else d + CAPSULE_RADIUS
