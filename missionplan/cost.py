@@ -33,6 +33,8 @@ import logging
 
 import numpy as np
 
+from .paths import walk_predecessors
+
 __all__ = ["zone_weights", "global_weights", "simulated_zone_legs", "alternative_chains", "leg_accel",
            "ALTERNATIVES", "CORRIDOR_FRACTION", "MAX_STRETCH"]
 
@@ -128,17 +130,6 @@ def _simulate(scene, polylines) -> np.ndarray:
     return t + v.hold_time
 
 
-def _walk(pred_row: np.ndarray, source: int, node: int) -> list[int]:
-    """Nodes from ``source`` to ``node`` along a Dijkstra predecessor row."""
-    out = [int(node)]
-    while out[-1] != source:
-        nxt = int(pred_row[out[-1]])
-        if nxt < 0:
-            raise ValueError("node not reachable")
-        out.append(nxt)
-    return out[::-1]
-
-
 def _near(nodes: np.ndarray, poly: np.ndarray, radius: float) -> np.ndarray:
     """(n,) bool: node within ``radius`` of the polyline."""
     poly = np.asarray(poly, float)
@@ -189,7 +180,7 @@ def alternative_chains(scene, roadmap, first: dict, k: int = ALTERNATIVES) -> di
             if not len(cand):
                 break
             v = int(cand[np.argmin(via_cost[cand])])
-            ids = _walk(pred[a], a, v) + _walk(pred[b], b, v)[::-1][1:]
+            ids = walk_predecessors(pred[a], a, v) + walk_predecessors(pred[b], b, v)[::-1][1:]
             pts = nodes[ids]
             found.append(pts)
             ok &= ~_near(nodes, pts, radius)

@@ -24,7 +24,7 @@ from scipy.sparse.csgraph import dijkstra
 from .polytope import ObstacleSet, segments_clearance_ok
 from .roadmap import Roadmap
 
-__all__ = ["Closure", "shortest_path_closure", "chain", "smooth_chains", "tighten", "polyline_length"]
+__all__ = ["Closure", "shortest_path_closure", "chain", "walk_predecessors", "smooth_chains", "tighten", "polyline_length"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,14 +55,16 @@ def shortest_path_closure(roadmap: Roadmap, terminals=None) -> Closure:
 
 def chain(closure: Closure, a: int, b: int) -> list[int]:
     """Roadmap node indices of the shortest path from terminal ``a`` to terminal ``b``."""
-    pred = closure.predecessors[a]
-    target = int(closure.terminals[b])
-    source = int(closure.terminals[a])
-    out = [target]
+    return walk_predecessors(closure.predecessors[a], int(closure.terminals[a]), int(closure.terminals[b]))
+
+
+def walk_predecessors(pred_row: np.ndarray, source: int, node: int) -> list[int]:
+    """Nodes from ``source`` to ``node`` along one Dijkstra predecessor row."""
+    out = [int(node)]
     while out[-1] != source:
-        nxt = int(pred[out[-1]])
+        nxt = int(pred_row[out[-1]])
         if nxt < 0:
-            raise ValueError("terminals are not connected")
+            raise ValueError("not connected")
         out.append(nxt)
     return out[::-1]
 
