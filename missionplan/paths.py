@@ -160,26 +160,22 @@ def tighten(
     lines = [np.array(p, float) for p in polylines]
     if fixed is None:
         fixed = [np.zeros(len(p), bool) for p in lines]
+    sizes = np.array([len(p) for p in lines], int)
+    if not len(lines) or sizes.max(initial=0) < 3:
+        kept = [np.arange(k) for k in sizes]
+        return (lines, kept) if return_kept else lines
+    # All polylines as one array; a vertex may move if it is interior and free.
+    flat = np.vstack(lines)
+    starts = np.r_[0, np.cumsum(sizes)[:-1]]
+    local = np.arange(len(flat)) - np.repeat(starts, sizes)
+    movable = (local > 0) & (local < np.repeat(sizes, sizes) - 1) & ~np.concatenate(fixed)
     steps = (1.0, 0.5, 0.25)
+    still = 0
     for r in range(rounds):
-        parity = r % 2
-        idx_line, idx_v = [], []
-        for li, (p, f) in enumerate(zip(lines, fixed)):
-            if len(p) < 3:
-                continue
-            v = np.arange(1, len(p) - 1)
-            v = v[(v % 2 == parity) & ~f[v]]
-            idx_line.append(np.full(len(v), li))
-            idx_v.append(v)
-        if not idx_line:
-            break
-        idx_line = np.concatenate(idx_line)
-        idx_v = np.concatenate(idx_v)
-        if not len(idx_v):
+        g = np.flatnonzero(movable & (local % 2 == r % 2))
+        if not len(g):
             continue
-        A = np.array([lines[l][v - 1] for l, v in zip(idx_line, idx_v)])
-        V = np.array([lines[l][v] for l, v in zip(idx_line, idx_v)])
-        C = np.array([lines[l][v + 1] for l, v in zip(idx_line, idx_v)])
+        A, V, C = flat[g - 1], flat[g], flat[g + 1]
         ac = C - A
         t = np.clip(np.einsum("ij,ij->i", V - A, ac) / np.maximum(np.einsum("ij,ij->i", ac, ac), 1e-12), 0, 1)
         target = A + t[:, None] * ac
@@ -193,12 +189,12 @@ def tighten(
             ok = segments_clearance_ok(obstacles, A[todo], W, clearance) & segments_clearance_ok(obstacles, W, C[todo], clearance)
             newV[todo[ok]] = W[ok]
             moved[todo[ok]] = True
-        total = 0.0
-        for k in np.flatnonzero(moved):
-            lines[idx_line[k]][idx_v[k]] = newV[k]
-            total += float(np.linalg.norm(newV[k] - V[k]))
-        if total < 1e-4:
+        flat[g] = newV
+        # Stop after two rounds in a row (one of each parity) that moved nothing.
+        still = still + 1 if float(np.linalg.norm(newV - V, axis=1).sum()) < 1e-4 else 0
+        if still >= 2:
             break
+    lines = np.split(flat, np.cumsum(sizes)[:-1])
     # Drop vertices that became collinear with their neighbours.
     kept = [_drop_collinear(p, f) for p, f in zip(lines, fixed)]
     out = [p[k] for p, k in zip(lines, kept)]
