@@ -16,6 +16,7 @@ pulled taut around the obstacles.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,6 +75,15 @@ def polyline_length(points: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
 
 
+@functools.lru_cache(maxsize=512)
+def _pairs(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j), j >= i + 2, of a chain of k vertices (cached, read-only)."""
+    i, j = np.triu_indices(k, 2)
+    i.flags.writeable = False
+    j.flags.writeable = False
+    return i, j
+
+
 def smooth_chains(chains: list[np.ndarray], obstacles: ObstacleSet, clearance: float) -> list[np.ndarray]:
     """Shortest clear sub-chain of each polyline (vertices kept in order).
 
@@ -101,7 +111,7 @@ def smooth_chains(chains: list[np.ndarray], obstacles: ObstacleSet, clearance: f
     P, Q, first = [], [], {}
     offset = 0
     for c in todo.tolist():
-        i, j = np.triu_indices(sizes[c], 2)
+        i, j = _pairs(int(sizes[c]))
         P.append(chains[c][i])
         Q.append(chains[c][j])
         first[c] = offset
@@ -110,7 +120,7 @@ def smooth_chains(chains: list[np.ndarray], obstacles: ObstacleSet, clearance: f
     for k in np.unique(sizes[todo]).tolist():
         group = todo[sizes[todo] == k]
         pts = np.stack([chains[c] for c in group])  # (g, k, 3)
-        i, j = np.triu_indices(k, 2)
+        i, j = _pairs(k)
         ok = vis[np.array([first[c] for c in group])[:, None] + np.arange(len(i))[None]]  # (g, pairs)
         W = np.full((len(group), k, k), np.inf)
         jump = np.linalg.norm(pts[:, j] - pts[:, i], axis=2)
