@@ -32,6 +32,7 @@ __all__ = [
     "CLIMB_SPEED",
     "DESCENT_SPEED",
     "DEPOT",
+    "STOP_OVERHEAD",
     "estimate_flight_time",
     "flight_time_parts",
     "rest_to_rest_time",
@@ -51,6 +52,12 @@ ACCEL = 1.0
 CLIMB_SPEED = 1.5
 #: Landing descent speed, m/s (PX4 ``MPC_LAND_SPEED`` default 0.7), capped by ``max_speed``.
 DESCENT_SPEED = 0.7
+#: Seconds each stop costs beyond the rest-to-rest profile: settling below
+#: the simulator's stop thresholds and turning to the camera heading (at
+#: 30 deg/s) before the hold. Calibrated on the bridge mission against the
+#: quadrotor simulator (``missionplan fly --sitl``): 683 s simulated, 554 s
+#: estimated without it, over 182 stops -> 0.7 s.
+STOP_OVERHEAD = 0.7
 #: ``leg`` argument naming the depot (the point above ``start``) in :func:`split_sorties`.
 DEPOT = -1
 
@@ -80,7 +87,7 @@ def rest_to_rest_time(length, speed: float, accel: float = ACCEL) -> np.ndarray:
 
 
 def flight_time_parts(polyline, stops, vehicle, *, hold=None, takeoff: bool = True, landing: bool = True) -> dict:
-    """The terms of :func:`estimate_flight_time`, in seconds: ``takeoff``, ``legs``, ``holds``, ``landing``, ``total``."""
+    """The terms of :func:`estimate_flight_time`, in seconds: ``takeoff``, ``legs``, ``holds``, ``settle``, ``landing``, ``total``."""
     p = np.asarray(polyline, float).reshape(-1, 3)
     n = len(p)
     if n < 2:
@@ -109,8 +116,9 @@ def flight_time_parts(polyline, stops, vehicle, *, hold=None, takeoff: bool = Tr
     else:
         h = np.asarray(hold, float)
         t_hold = float(np.where(stops, h, 0.0).sum())
-    total = t_up + t_legs + t_hold + t_down
-    return {"takeoff": t_up, "legs": t_legs, "holds": t_hold, "landing": t_down, "total": total}
+    t_settle = STOP_OVERHEAD * int(stops.sum())
+    total = t_up + t_legs + t_hold + t_settle + t_down
+    return {"takeoff": t_up, "legs": t_legs, "holds": t_hold, "settle": t_settle, "landing": t_down, "total": total}
 
 
 def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool = True, landing: bool = True) -> float:
@@ -120,10 +128,11 @@ def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool =
     CLIMB_SPEED)``), then rest-to-rest trapezoid profiles at ``max_speed``
     with acceleration and braking :data:`ACCEL` between consecutive rest
     vertices (the stops, and the vertices at the top of the climb and of
-    the descent), passing other vertices at speed, a hold at every stop,
-    and a vertical descent (last segment, at ``min(max_speed,
-    DESCENT_SPEED)``). Corner slow-downs at pass-through vertices, yawing
-    and gimbal moves are not modelled: keep a reserve in ``max_flight_time``.
+    the descent), passing other vertices at speed, a hold and
+    :data:`STOP_OVERHEAD` (settling, yawing to the camera heading) at every
+    stop, and a vertical descent (last segment, at ``min(max_speed,
+    DESCENT_SPEED)``). Corner slow-downs at pass-through vertices and gimbal
+    moves are not modelled: keep a reserve in ``max_flight_time``.
 
     Parameters
     ----------
@@ -149,7 +158,7 @@ def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool =
     >>> from missionplan.scene import Vehicle
     >>> line = [[0, 0, 0], [0, 0, 1.5], [10, 0, 1.5], [0, 0, 1.5], [0, 0, 0]]
     >>> round(estimate_flight_time(line, [0, 0, 1, 0, 0], Vehicle(max_speed=1.0)), 3)
-    27.343
+    28.043
     """
     return flight_time_parts(polyline, stops, vehicle, hold=hold, takeoff=takeoff, landing=landing)["total"]
 
@@ -333,7 +342,7 @@ def split_sorties(path, path_point, scene, leg: Callable | None = None, *, gimba
         gimbal = scene.camera is not None
     per_stop = int(bool(gimbal)) + int(scene.camera is not None and bool(scene.camera.trigger))
     speed = float(v.max_speed)
-    hold = float(v.hold_time)
+    hold = float(v.hold_time) + STOP_OVERHEAD  # per stop: the hold and the settling (see estimate_flight_time)
 
     vidx, order = _stretches(path, path_point)
     k = len(order)

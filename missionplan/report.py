@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-__all__ = ["PlanReport", "plan_report"]
+__all__ = ["PlanReport", "plan_report", "mission_flight_time"]
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,7 @@ class PlanReport:
             + (" ..." if len(self.zones) > 12 else ""),
             f"roadmaps       {self.roadmap_nodes} nodes, {self.roadmap_edges} edges",
             f"tour length    {self.tour_length:.1f} m  (lower bound {self.lower_bound:.1f} m, ratio {self.ratio:.3f})",
-            f"flight time    {self.flight_time_estimate:.0f} s estimated at max_speed (stops and holds included)",
+            f"flight time    {self.flight_time_estimate:.0f} s estimated (max_speed, braking at stops, holds, climb, landing)",
             f"waypoints      {self.waypoints} ({self.mission_items} mission items)",
             "planning       "
             + ", ".join(f"{k} {t[k]:.2f} s" for k in ("graph", "paths", "tsp", "bound", "total") if k in t),
@@ -73,15 +73,20 @@ class PlanReport:
         return "\n".join(lines)
 
 
+def mission_flight_time(mission, vehicle) -> float:
+    """Estimated seconds to fly ``mission``: see :func:`missionplan.field.estimate_flight_time`."""
+    from .field import estimate_flight_time
+
+    stops = np.r_[False, False, mission.stop, False]
+    hold = np.r_[0.0, 0.0, mission.hold, 0.0]
+    return estimate_flight_time(mission.polyline, stops, vehicle, hold=hold)
+
+
 def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie_choice=None) -> PlanReport:
     """Collect the report of a plan and the mission made from it."""
     scene = plan.scene
     v = scene.vehicle
-    stops = int(np.count_nonzero(mission.stop))
-    # Cruise at max_speed, plus the time to brake and re-accelerate at each
-    # stop (1 m/s^2 assumed) and the holds.
-    accel = 1.0
-    estimate = mission.length / v.max_speed + stops * (v.max_speed / accel + v.hold_time)
+    estimate = mission_flight_time(mission, v)
     return PlanReport(
         scene=scene.name,
         method=plan.method,

@@ -18,7 +18,7 @@ Every inspection point is a stop, so each leg is flown rest to rest:
   the leg's length at ``max_speed`` (the braking and re-acceleration
   overhead of each stop is in it), plus the take-off climb on arcs leaving
   the depot and the landing descent on arcs entering it;
-* service duration at each point: ``hold_time``;
+* service duration at each point: ``hold_time`` plus ``field.STOP_OVERHEAD`` (settling);
 * route duration limit: ``vehicle.max_flight_time``;
 * route "distance": the mission items the route adds (a waypoint per leg
   vertex, and the gimbal and photo items of each stop), limited to
@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .field import CLIMB_SPEED, DEPOT, DESCENT_SPEED, Sortie, estimate_flight_time, rest_to_rest_time
+from .field import CLIMB_SPEED, DEPOT, DESCENT_SPEED, STOP_OVERHEAD, Sortie, estimate_flight_time, rest_to_rest_time
 
 __all__ = ["VrpResult", "vrp_sorties", "iteration_budget", "NEIGHBOURS", "FAR_FACTOR", "TIME_LIMIT", "ITERATIONS", "NEAR_LIMIT"]
 
@@ -160,7 +160,7 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_L
     t1 = time.perf_counter()
     X = np.vstack([scene.depot[None], scene.points])
     locations = [pyvrp.Location(x=float(p[0]), y=float(p[1])) for p in X]
-    hold_ms = int(round(float(v.hold_time) * _MS))
+    hold_ms = int(round((float(v.hold_time) + STOP_OVERHEAD) * _MS))
     clients = [pyvrp.Client(location=i + 1, service_duration=hold_ms) for i in range(k)]
     depots = [pyvrp.Depot(location=0)]
     fleet = min(k, 2 * len(split) + 2)

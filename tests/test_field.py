@@ -11,6 +11,7 @@ import pytest
 from missionplan.check import check_mission
 from missionplan.field import (
     DEPOT,
+    STOP_OVERHEAD,
     SortieError,
     apply_camera,
     estimate_flight_time,
@@ -60,13 +61,13 @@ def test_rest_to_rest_profile():
 
 
 def test_estimate_counts_climb_legs_holds_descent():
-    """Climb, two stops with holds, pass-through vertex, descent: each term adds up."""
+    """Climb, two stops with holds and settling, pass-through vertex, descent: each term adds up."""
     s = line_scene(hold_time=5.0)
     v = s.vehicle
     line = [[0, 0, 0], [0, 0, 1], [5, 0, 1], [10, 0, 1], [10, 4, 1], [0, 0, 1], [0, 0, 0]]
     stops = [0, 0, 0, 1, 1, 0, 0]
     expect = (rest_to_rest_time(1, 1.5) + rest_to_rest_time(10, 2) + rest_to_rest_time(4, 2)
-              + rest_to_rest_time(np.hypot(10, 4), 2) + 2 * 5.0 + rest_to_rest_time(1, 0.7))
+              + rest_to_rest_time(np.hypot(10, 4), 2) + 2 * (5.0 + STOP_OVERHEAD) + rest_to_rest_time(1, 0.7))
     assert estimate_flight_time(line, stops, v) == pytest.approx(float(expect))
 
 
