@@ -37,25 +37,60 @@ class Closure:
     terminals : (t,) int
         Roadmap node indices of the terminals.
     length : (t, t)
-        Roadmap shortest-path lengths, metres (inf where unreachable).
+        Roadmap shortest-path lengths, metres (inf where unreachable, or
+        beyond ``limit`` in a row not yet made exact).
     predecessors : (t, n) int
         Dijkstra predecessor of each node from each terminal (-9999: none).
+    limit : float
+        Search radius of the first Dijkstra pass (inf: every row is exact).
+    graph : csr_matrix or None
+        The roadmap graph, kept to make rows exact on demand.
+    exact : (t,) bool
+        Rows searched without a limit.
     """
 
     terminals: np.ndarray
     length: np.ndarray
     predecessors: np.ndarray
+    limit: float = np.inf
+    graph: object = None
+    exact: np.ndarray | None = None
+
+    def make_exact(self, rows) -> None:
+        """Search the given terminal rows again without the limit (in place)."""
+        rows = np.unique(np.asarray(rows, int))
+        if self.exact is None or not len(rows):
+            return
+        rows = rows[~self.exact[rows]]
+        if not len(rows):
+            return
+        dist, pred = dijkstra(self.graph, directed=False, indices=self.terminals[rows], return_predecessors=True)
+        self.length[rows] = dist[:, self.terminals]
+        self.length[:, rows] = np.minimum(self.length[:, rows], dist[:, self.terminals].T)
+        self.predecessors[rows] = pred
+        self.exact[rows] = True
 
 
-def shortest_path_closure(roadmap: Roadmap, terminals=None) -> Closure:
-    """Dijkstra from each terminal (default: all of the roadmap's terminals)."""
+def shortest_path_closure(roadmap: Roadmap, terminals=None, *, limit: float = np.inf) -> Closure:
+    """Dijkstra from each terminal (default: all of the roadmap's terminals).
+
+    With a finite ``limit`` each search stops at that path length, which is
+    much cheaper on long scenes; entries beyond it are inf until
+    :meth:`Closure.make_exact` (which :func:`chain` calls when it needs to).
+    """
     term = np.arange(roadmap.n_terminals) if terminals is None else np.asarray(terminals)
-    dist, pred = dijkstra(roadmap.graph, directed=False, indices=term, return_predecessors=True)
-    return Closure(terminals=term, length=dist[:, term], predecessors=pred)
+    graph = roadmap.graph
+    dist, pred = dijkstra(graph, directed=False, indices=term, return_predecessors=True, limit=limit)
+    if np.isinf(limit):
+        return Closure(terminals=term, length=dist[:, term], predecessors=pred)
+    return Closure(terminals=term, length=dist[:, term], predecessors=pred, limit=float(limit), graph=graph,
+                   exact=np.zeros(len(term), bool))
 
 
 def chain(closure: Closure, a: int, b: int) -> list[int]:
     """Roadmap node indices of the shortest path from terminal ``a`` to terminal ``b``."""
+    if closure.exact is not None and not closure.exact[a] and not np.isfinite(closure.length[a, b]):
+        closure.make_exact([a])
     return walk_predecessors(closure.predecessors[a], int(closure.terminals[a]), int(closure.terminals[b]))
 
 

@@ -32,7 +32,7 @@ from .cost import global_weights, zone_weights
 from .errors import UnreachableError
 from .paths import chain, polyline_length, shortest_path_closure, smooth_chains, tighten
 from .roadmap import Roadmap, build_roadmap, sample_free_points
-from .tour import closed_tour, hamiltonian_path, integer_weights, lkh
+from .tour import closed_tour, hamiltonian_path, lkh_euclidean
 from .zones import Zone, partition, region_padding
 
 __all__ = ["Plan", "Zone", "RoadmapView", "Legs", "LegPlanner", "plan", "euclidean_tour_length", "scene_region", "DENSIFY_ROUNDS", "REFINE_WINDOW"]
@@ -393,8 +393,21 @@ def _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring=None):
                              rngs[-1], clock, anchor=0, knob="planner.global_intermediate_points")
     views.append(RoadmapView("global", grm.nodes, grm.edges, grm.n_terminals))
     t = time.perf_counter()
-    gclosure = shortest_path_closure(grm)
+    # Above one refinement window the re-ordering is local, so the global
+    # searches stop at GLOBAL_SEARCH_RADII x global_edge_radius; the rows the
+    # unit tours need are then made exact, and farther pairs get a lower
+    # bound (the larger of the radius and the straight line) until a leg
+    # between them is actually asked for.
+    windowed = scene.planner.refine and n + 1 > REFINE_WINDOW
+    limit = GLOBAL_SEARCH_RADII * scene.planner.global_edge_radius if windowed else np.inf
+    gclosure = shortest_path_closure(grm, limit=limit)
+    gclosure.make_exact([0] + [1 + int(run[k]) for run in units_whole for k in (0, -1)])
     D = gclosure.length.copy()  # (1 + n, 1 + n), index 0 = depot
+    far = ~np.isfinite(D)
+    if far.any():
+        tp = grm.nodes[: grm.n_terminals]
+        a, b = np.nonzero(far)
+        D[a, b] = np.maximum(limit, np.linalg.norm(tp[a] - tp[b], axis=1))
     for z, zone in enumerate(zones):
         idx = 1 + zone.points
         D[np.ix_(idx, idx)] = np.minimum(D[np.ix_(idx, idx)], zone_legs[z].length)
@@ -423,6 +436,10 @@ def _hierarchical(scene, zones, rngs, clock, solver, say, euclid_ring=None):
 #: Largest number of points LKH re-orders in one instance; longer tours are
 #: re-ordered in overlapping windows of this size.
 REFINE_WINDOW = 250
+
+#: In windowed refinement, global roadmap searches stop at this many
+#: ``global_edge_radius`` (48 pylons: 1.0 s instead of 2.9 s).
+GLOBAL_SEARCH_RADII = 8.0
 
 
 def _ring_cost(D: np.ndarray, seq: np.ndarray) -> float:
@@ -572,13 +589,8 @@ def euclidean_tour(scene, *, runs: int = 1) -> tuple[float, np.ndarray]:
     pts = np.vstack([scene.depot[None], scene.points])
     if len(pts) < 2:
         return 0.0, np.zeros(1, int)
-    D = np.linalg.norm(pts[:, None] - pts[None], axis=2)
-    if len(pts) <= 3:
-        tour = list(range(len(pts))) + [0]
-    else:
-        tour = lkh(integer_weights(D), runs=runs)
-    t = np.asarray(tour)
-    return float(D[t[:-1], t[1:]].sum()), t[:-1]
+    t = np.asarray(lkh_euclidean(pts))
+    return float(np.linalg.norm(np.diff(pts[t], axis=0), axis=1).sum()), t[:-1]
 
 
 def euclidean_tour_length(scene, *, runs: int = 1) -> float:

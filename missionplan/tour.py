@@ -21,6 +21,7 @@ __all__ = [
     "WEIGHT_CAP",
     "integer_weights",
     "lkh",
+    "lkh_euclidean",
     "brute_force",
     "closed_tour",
     "hamiltonian_path",
@@ -70,6 +71,38 @@ def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20, max_candidates: int 
               f"MAX_CANDIDATES = {int(max_candidates)}\nPROBLEM_FILE = :stdin:\n")
     tour = [int(v) - 1 for v in _elkai.solve_problem(params, problem)]
     return tour + [tour[0]]
+
+
+#: Above this many points, :func:`lkh_euclidean` gives LKH coordinates with
+#: POPMUSIC candidates instead of a full matrix.
+EUCLIDEAN_MATRIX_LIMIT = 400
+
+
+def lkh_euclidean(points) -> list:
+    """Closed Euclidean tour from point 0 through 3-D points (metres), by LKH.
+
+    Up to :data:`EUCLIDEAN_MATRIX_LIMIT` points: :func:`lkh` on the distance
+    matrix. Beyond, LKH reads the coordinates (millimetres, EUC_3D) and
+    builds POPMUSIC candidate sets with a short ascent, since on a full
+    matrix its O(n^2) ascent dominates (48 pylons, 1441 points: 1.4 s
+    instead of 10-14 s, a tour 0.26 % longer).
+    """
+    pts = np.asarray(points, float)
+    n = len(pts)
+    if n <= EUCLIDEAN_MATRIX_LIMIT:
+        D = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+        return lkh(integer_weights(D)) if n > 3 else list(range(n)) + [0]
+    from elkai import _elkai
+
+    mm = np.rint((pts - pts.min(axis=0)) * 1000.0).astype(np.int64)
+    body = "\n".join(f"{i + 1} {x} {y} {z}" for i, (x, y, z) in enumerate(mm.tolist()))
+    problem = f"TYPE : TSP\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EUC_3D\nNODE_COORD_SECTION\n{body}\nEOF\n"
+    params = ("RUNS = 1\nMAX_TRIALS = 3\nINITIAL_PERIOD = 10\nCANDIDATE_SET_TYPE = POPMUSIC\n"
+              "POPMUSIC_SOLUTIONS = 10\nPROBLEM_FILE = :stdin:\n")
+    tour = [int(v) - 1 for v in _elkai.solve_problem(params, problem)]
+    k = tour.index(0)
+    tour = tour[k:] + tour[:k]
+    return tour + [0]
 
 
 def brute_force(W: np.ndarray) -> list:

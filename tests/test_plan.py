@@ -137,3 +137,27 @@ def test_too_small_edge_radius_names_points_and_knob():
     assert err.value.knob == "planner.intermediate_points"
     assert err.value.points and set(err.value.points) <= set(sc.point_names)
     assert all(name in str(err.value) for name in err.value.points)
+
+
+def test_windowed_refinement_with_limited_searches(monkeypatch):
+    """Large-scene mode on a small scene: windows of 12 points, global searches cut at 1 edge radius.
+
+    Legs between points farther apart than the search limit are made exact
+    on demand; the tour must still visit every point once, stay clear
+    (checked with fcl), and be no longer than the plain Algorithm 1.
+    """
+    import missionplan.plan as planmod
+
+    scene = parse_scene(examples.bridge(3, 8))
+    plain = plan(parse_scene({**examples.bridge(3, 8), "planner": {**examples.bridge(3, 8).get("planner", {}), "refine": False}}))
+    monkeypatch.setattr(planmod, "REFINE_WINDOW", 12)
+    monkeypatch.setattr(planmod, "GLOBAL_SEARCH_RADII", 1.0)
+    p = plan(scene)
+    assert p.legs.closure.exact is not None and not p.legs.closure.exact.all()  # the limited mode ran
+    mission = from_plan(p)
+    assert_visits_once(mission, scene)
+    assert_mission_clear(mission, scene)
+    assert p.length <= plain.length + 1e-6
+    # A leg between the two ends of the row, beyond the search limit, is still planned exactly.
+    far = p.legs.leg(int(scene.points[:, 0].argmin()), int(scene.points[:, 0].argmax()))
+    assert np.linalg.norm(far[0] - far[-1]) > scene.planner.global_edge_radius
