@@ -350,15 +350,12 @@ def split_sorties(path, path_point, scene, leg: Callable | None = None, *, gimba
         raise SortieError("tour: no inspection point to split")
     climb = float(rest_to_rest_time(depot[2] - start[2], min(speed, CLIMB_SPEED)))
     descent = float(rest_to_rest_time(depot[2] - start[2], min(speed, DESCENT_SPEED)))
-    cl = float(depot[2] - start[2])
-
     def length(pl):
         return float(np.linalg.norm(np.diff(pl, axis=0), axis=1).sum()) if len(pl) > 1 else 0.0
 
     # The tour's own legs between consecutive points: time and waypoints they add.
     mid_t = np.array([float(rest_to_rest_time(length(path[vidx[t] : vidx[t + 1] + 1]), speed)) for t in range(k - 1)])
     mid_w = np.diff(vidx).astype(float)  # waypoints added (transit + the next point)
-    mid_l = np.array([length(path[vidx[t] : vidx[t + 1] + 1]) for t in range(k - 1)])
     S_t = np.concatenate([[0.0], np.cumsum(mid_t)])
     S_w = np.concatenate([[0.0], np.cumsum(mid_w)])
 

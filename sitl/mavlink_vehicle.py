@@ -42,17 +42,26 @@ import logging
 import math
 import os
 import select
-import socket
 import struct
 import time
-import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+
+from .mavlink_link import (  # noqa: E402
+    PX4_MAIN_AUTO,
+    PX4_SUB_AUTO_LOITER,
+    PX4_SUB_AUTO_MISSION,
+    Endpoint,
+    Link,
+    parse_endpoint,
+    px4_custom_mode,
+)
+from .mission_protocol import MISSION_ITEM_TIMEOUT_S, MISSION_RETRIES, MissionProtocol, _Upload  # noqa: E402
 
 __all__ = [
     "MavlinkVehicle",
@@ -68,129 +77,10 @@ log = logging.getLogger("missionplan.sitl")
 
 #: Where PX4 SITL sends by default: QGroundControl, then MAVSDK and other APIs.
 DEFAULT_OUTS = ("udpout://127.0.0.1:14550", "udpout://127.0.0.1:14540")
-#: Mission protocol: re-send a MISSION_REQUEST_INT after this long without the item.
-MISSION_ITEM_TIMEOUT_S = 0.25
-#: Mission protocol: re-sends before the vehicle cancels a transfer.
-MISSION_RETRIES = 5
-
-# PX4 main and sub modes (px4_custom_mode.h).
-PX4_MAIN_AUTO = 4
-PX4_SUB_AUTO_LOITER = 3
-PX4_SUB_AUTO_MISSION = 4
-PX4_SUB_AUTO_RTL = 5
-PX4_SUB_AUTO_LAND = 6
 
 _POSITIONAL_FRAMES = (0, 3, 5, 6)
 _PARAM_INT32 = mavlink.MAV_PARAM_TYPE_INT32
 _PARAM_REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
-
-
-def px4_custom_mode(main: int, sub: int = 0) -> int:
-    """PX4's HEARTBEAT ``custom_mode``: main mode in bits 16-23, sub mode in 24-31.
-
-    Examples
-    --------
-    >>> hex(px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_MISSION))
-    '0x4040000'
-    """
-    return (int(main) << 16) | (int(sub) << 24)
-
-
-@dataclass(frozen=True)
-class Endpoint:
-    """One UDP link of the vehicle.
-
-    ``mode`` "out": the vehicle sends to ``host:port`` from an ephemeral port
-    (like PX4 SITL sending to 14540); "in": the vehicle listens on
-    ``host:port`` and answers whoever talks to it.
-    """
-
-    mode: str
-    host: str
-    port: int
-
-    @property
-    def url(self) -> str:
-        return f"udp{self.mode}://{self.host}:{self.port}"
-
-
-def parse_endpoint(url: str) -> Endpoint:
-    """Parse MAVSDK-style ``udpout://HOST:PORT`` or ``udpin://HOST:PORT``.
-
-    Raises
-    ------
-    ValueError
-        Another scheme, or no valid port. The message quotes the URL.
-
-    Examples
-    --------
-    >>> parse_endpoint("udpout://127.0.0.1:14540")
-    Endpoint(mode='out', host='127.0.0.1', port=14540)
-    """
-    text = str(url).strip()
-    scheme, sep, rest = text.partition("://")
-    if not sep or scheme not in ("udpout", "udpin"):
-        raise ValueError(f"{url!r}: expected udpout://HOST:PORT or udpin://HOST:PORT")
-    host, sep, port = rest.rpartition(":")
-    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise ValueError(f"{url!r}: expected udpout://HOST:PORT or udpin://HOST:PORT with a port 1-65535")
-    return Endpoint(scheme[3:], host, int(port))
-
-
-class _Link:
-    """A UDP socket plus its MAVLink parser; knows whom it talks to."""
-
-    def __init__(self, endpoint: Endpoint, bind_host: str) -> None:
-        self.endpoint = endpoint
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        if endpoint.mode == "in":
-            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            self.sock.bind((endpoint.host, endpoint.port))
-            self.remote = None
-        else:
-            self.sock.bind((bind_host, 0))
-            self.remote = (endpoint.host, endpoint.port)
-        self.sock.setblocking(False)
-        self.parser = mavlink.MAVLink(None, srcSystem=255, srcComponent=0)
-        self.parser.robust_parsing = True
-
-    def send(self, data: bytes) -> None:
-        if self.remote is None:
-            return
-        try:
-            self.sock.sendto(data, self.remote)
-        except OSError:  # nobody listening (ICMP port unreachable) is normal for UDP
-            pass
-
-    def receive(self) -> list:
-        out = []
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
-                return out
-            except OSError:  # e.g. connection refused reported on the next call
-                continue
-            if self.endpoint.mode == "in":
-                self.remote = addr
-            msgs = self.parser.parse_buffer(data) or []
-            out.extend(m for m in msgs if m.get_type() != "BAD_DATA")
-
-    def close(self) -> None:
-        self.sock.close()
-
-
-@dataclass
-class _Upload:
-    """An upload in progress (the vehicle is the receiver)."""
-
-    partner: tuple
-    link: _Link
-    count: int
-    mission_type: int
-    items: list = field(default_factory=list)
-    last_request: float = 0.0
-    retries: int = 0
 
 
 @dataclass
@@ -202,16 +92,6 @@ class _Plan:
     after: dict           # waypoint index -> seqs of the action items that follow it
     leading: list         # action items before the first waypoint
     speed: float | None
-
-
-def _item_fields(msg) -> tuple:
-    return (int(msg.frame), int(msg.command), int(msg.autocontinue), float(msg.param1), float(msg.param2),
-            float(msg.param3), float(msg.param4), int(msg.x), int(msg.y), float(msg.z))
-
-
-def _mission_id(items: list) -> int:
-    data = b"".join(struct.pack("<BHBffffiif", *it) for it in items)
-    return zlib.crc32(data) & 0xFFFFFFFF
 
 
 def _face_next(wps: list, position, yaw_deg: float) -> list:
@@ -228,7 +108,7 @@ def _face_next(wps: list, position, yaw_deg: float) -> list:
     return out
 
 
-class MavlinkVehicle:
+class MavlinkVehicle(MissionProtocol):
     """The SITL quadrotor behind a MAVLink face.
 
     Parameters
@@ -299,7 +179,7 @@ class MavlinkVehicle:
                                            _PARAM_REAL32)}
 
         self._warm_up()
-        self.links = [_Link(parse_endpoint(u), bind_host) for u in outs]
+        self.links = [Link(parse_endpoint(u), bind_host) for u in outs]
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=mavlink.MAV_COMP_ID_AUTOPILOT1)
 
         self.mission: list = []            # stored items: tuples of _item_fields
@@ -334,7 +214,7 @@ class MavlinkVehicle:
 
     # ------------------------------------------------------------------ I/O
 
-    def _send(self, msg, link: _Link | None = None) -> None:
+    def _send(self, msg, link: Link | None = None) -> None:
         data = msg.pack(self.mav)
         for lk in ([link] if link is not None else self.links):
             lk.send(data)
@@ -568,7 +448,7 @@ class MavlinkVehicle:
     def _mode_is(self, sub: int) -> bool:
         return self.mode == px4_custom_mode(PX4_MAIN_AUTO, sub)
 
-    def _handle(self, msg, link: _Link) -> None:
+    def _handle(self, msg, link: Link) -> None:
         kind = msg.get_type()
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         target = getattr(msg, "target_system", None)
@@ -580,145 +460,6 @@ class MavlinkVehicle:
 
     # -- mission protocol: upload (the ground station sends, we request)
 
-    def _on_mission_count(self, msg, src, link) -> None:
-        mtype = getattr(msg, "mission_type", 0)
-        if mtype != mavlink.MAV_MISSION_TYPE_MISSION:
-            result = mavlink.MAV_MISSION_ACCEPTED if msg.count == 0 else mavlink.MAV_MISSION_UNSUPPORTED
-            self._send(self.mav.mission_ack_encode(src[0], src[1], result, mtype), link)
-            return
-        up = self.upload
-        if up is not None and up.partner != src:
-            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_DENIED, mtype), link)
-            return
-        if up is not None and up.count == msg.count and up.items:
-            return  # a duplicate of the COUNT that began this transfer
-        if msg.count == 0:
-            self.upload = None
-            self._replace_mission([], src, link)
-            return
-        self.upload = _Upload(src, link, int(msg.count), mtype)
-        self._request_next(time.monotonic())
-
-    def _request_next(self, now: float) -> None:
-        up = self.upload
-        up.last_request = now
-        self._send(self.mav.mission_request_int_encode(up.partner[0], up.partner[1], len(up.items),
-                                                       up.mission_type), up.link)
-
-    def _on_mission_item_int(self, msg, src, link) -> None:
-        up = self.upload
-        if up is None or up.partner != src:
-            last = self.last_upload
-            if last is not None and last[0] == src and msg.seq == last[1] - 1:
-                # Our final ACK was lost and the sender repeats its last item: acknowledge again.
-                self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, 0), link)
-            return
-        if getattr(msg, "mission_type", 0) != up.mission_type:
-            return
-        if msg.seq != len(up.items):
-            if msg.seq > len(up.items):
-                self._request_next(time.monotonic())  # out of sequence: ask again for the one expected
-            return  # an older duplicate
-        up.items.append(_item_fields(msg))
-        up.retries = 0
-        if len(up.items) < up.count:
-            self._request_next(time.monotonic())
-            return
-        self.upload = None
-        self._replace_mission(up.items, src, link)
-
-    def _on_mission_item(self, msg, src, link) -> None:
-        # Deprecated float MISSION_ITEM: refuse, so the sender switches to the INT protocol.
-        if self.upload is not None and self.upload.partner == src:
-            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_UNSUPPORTED, 0), link)
-            self.upload = None
-
-    def _replace_mission(self, items: list, src, link) -> None:
-        was_flying = self.flight is not None
-        old_current = self.current
-        self.mission = list(items)
-        self.mission_id = _mission_id(self.mission)
-        self.last_upload = (src, len(items), self.mission_id)
-        self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, 0), link)
-        self.statustext(mavlink.MAV_SEVERITY_INFO, f"mission accepted: {len(items)} items")
-        if not items:
-            self.current = 0
-            if was_flying:  # nothing left to fly: hold where we are
-                self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
-        elif was_flying:
-            # PX4 keeps flying the new mission from the same item number when it exists.
-            self._start_flight(min(old_current, len(items) - 1))
-        else:
-            self.current = 0
-        self._send_mission_current()
-
-    def _mission_timeouts(self, now: float) -> None:
-        up = self.upload
-        if up is None or now - up.last_request < MISSION_ITEM_TIMEOUT_S:
-            return
-        if up.retries >= MISSION_RETRIES:
-            self._send(self.mav.mission_ack_encode(up.partner[0], up.partner[1],
-                                                   mavlink.MAV_MISSION_OPERATION_CANCELLED, up.mission_type), up.link)
-            self.statustext(mavlink.MAV_SEVERITY_WARNING, "mission upload timed out: old mission kept")
-            self.upload = None
-            return
-        up.retries += 1
-        self._request_next(now)
-
-    # -- mission protocol: download (the ground station requests, we send)
-
-    def _on_mission_request_list(self, msg, src, link) -> None:
-        mtype = getattr(msg, "mission_type", 0)
-        count = len(self.mission) if mtype == mavlink.MAV_MISSION_TYPE_MISSION else 0
-        self._send(self.mav.mission_count_encode(src[0], src[1], count, mtype), link)
-
-    def _on_mission_request_int(self, msg, src, link) -> None:
-        mtype = getattr(msg, "mission_type", 0)
-        if mtype != mavlink.MAV_MISSION_TYPE_MISSION or not 0 <= msg.seq < len(self.mission):
-            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_INVALID_SEQUENCE, mtype), link)
-            return
-        fr, cmd, ac, p1, p2, p3, p4, x, y, z = self.mission[msg.seq]
-        self._send(self.mav.mission_item_int_encode(src[0], src[1], msg.seq, fr, cmd, int(msg.seq == self.current),
-                                                    ac, p1, p2, p3, p4, x, y, z, mtype), link)
-
-    _on_mission_request = _on_mission_request_int  # deprecated request: answer with the INT item
-
-    def _on_mission_ack(self, msg, src, link) -> None:
-        pass  # the end of a download: nothing to do
-
-    def _on_mission_clear_all(self, msg, src, link) -> None:
-        mtype = getattr(msg, "mission_type", 0)
-        if mtype in (mavlink.MAV_MISSION_TYPE_MISSION, mavlink.MAV_MISSION_TYPE_ALL):
-            if self.upload is not None and self.upload.partner != src:
-                self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_DENIED, mtype), link)
-                return
-            self.upload = None
-            self._replace_mission([], src, link)
-            return
-        self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, mtype), link)
-
-    def _on_mission_set_current(self, msg, src, link) -> None:
-        self._set_current(int(msg.seq))
-
-    def _set_current(self, seq: int) -> bool:
-        if not 0 <= seq < len(self.mission):
-            self.statustext(mavlink.MAV_SEVERITY_WARNING, f"set current refused: no item {seq}")
-            return False
-        if self.flight is not None:
-            return self._start_flight(seq)
-        self.current = seq
-        self._send_mission_current()
-        return True
-
-    def _send_mission_current(self) -> None:
-        total = len(self.mission)
-        state = (mavlink.MISSION_STATE_NO_MISSION if not total else
-                 mavlink.MISSION_STATE_ACTIVE if self.flight is not None and self.armed else
-                 mavlink.MISSION_STATE_NOT_STARTED)
-        self._send(self.mav.mission_current_encode(self.current, total, state, 0))
-
-    # -- commands
-
     def _on_command_long(self, msg, src, link) -> None:
         result = self._command(int(msg.command), [msg.param1, msg.param2, msg.param3, msg.param4,
                                                   msg.param5, msg.param6, msg.param7], link)
@@ -729,7 +470,7 @@ class MavlinkVehicle:
                                                   msg.x, msg.y, msg.z], link)
         self._send(self.mav.command_ack_encode(msg.command, result, 0, 0, src[0], src[1]), link)
 
-    def _command(self, cmd: int, p: list, link: _Link) -> int:
+    def _command(self, cmd: int, p: list, link: Link) -> int:
         A = mavlink
         if cmd == A.MAV_CMD_COMPONENT_ARM_DISARM:
             return self._arm(p[0] >= 0.5, force=abs(p[1] - 21196) < 0.5)
@@ -799,7 +540,7 @@ class MavlinkVehicle:
             return A.MAV_RESULT_ACCEPTED
         return A.MAV_RESULT_UNSUPPORTED
 
-    def _send_requested(self, msg_id: int, link: _Link) -> bool:
+    def _send_requested(self, msg_id: int, link: Link) -> bool:
         A = mavlink
         now = time.monotonic()
         if msg_id == A.MAVLINK_MSG_ID_HOME_POSITION:
@@ -819,7 +560,7 @@ class MavlinkVehicle:
 
     # -- parameters
 
-    def _param_value(self, name: str, link: _Link | None) -> None:
+    def _param_value(self, name: str, link: Link | None) -> None:
         names = sorted(self.px4_params)
         value, ptype = self.px4_params[name]
         wire = struct.unpack("<f", struct.pack("<i", int(value)))[0] if ptype == _PARAM_INT32 else float(value)
@@ -861,7 +602,7 @@ class MavlinkVehicle:
             return True
         return False
 
-    def _send_home(self, link: _Link | None = None) -> None:
+    def _send_home(self, link: Link | None = None) -> None:
         lat, lon, alt = self.home
         s = self.start  # home in the local frame (ENU here, NED on the wire)
         self._send(self.mav.home_position_encode(int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),

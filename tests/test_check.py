@@ -16,7 +16,7 @@ from missionplan.export.read import load_flight_plan
 from missionplan.fence import mission_fence
 from missionplan.mission import Mission
 from missionplan.polytope import segment_distance
-from missionplan.scene import Camera, Geofence, Vehicle
+from missionplan.scene import Camera, Geofence
 
 from pathlib import Path
 

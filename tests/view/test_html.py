@@ -5,7 +5,6 @@ from __future__ import annotations
 import re
 
 import numpy as np
-import pytest
 
 from missionplan.view import write_view
 from missionplan.view.html import DIV_ID, figure, html_page

@@ -1,0 +1,118 @@
+"""The vehicle's side of a MAVLink link: PX4 mode encoding, UDP endpoints and sockets.
+
+Part of :mod:`sitl.mavlink_vehicle`; see there.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+from dataclasses import dataclass
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+
+__all__ = ["Endpoint", "parse_endpoint", "px4_custom_mode", "Link", "PX4_MAIN_AUTO", "PX4_SUB_AUTO_LOITER",
+           "PX4_SUB_AUTO_MISSION", "PX4_SUB_AUTO_RTL", "PX4_SUB_AUTO_LAND"]
+
+# PX4 main and sub modes (px4_custom_mode.h).
+PX4_MAIN_AUTO = 4
+PX4_SUB_AUTO_LOITER = 3
+PX4_SUB_AUTO_MISSION = 4
+PX4_SUB_AUTO_RTL = 5
+PX4_SUB_AUTO_LAND = 6
+
+
+def px4_custom_mode(main: int, sub: int = 0) -> int:
+    """PX4's HEARTBEAT ``custom_mode``: main mode in bits 16-23, sub mode in 24-31.
+
+    Examples
+    --------
+    >>> hex(px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_MISSION))
+    '0x4040000'
+    """
+    return (int(main) << 16) | (int(sub) << 24)
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """One UDP link of the vehicle.
+
+    ``mode`` "out": the vehicle sends to ``host:port`` from an ephemeral port
+    (like PX4 SITL sending to 14540); "in": the vehicle listens on
+    ``host:port`` and answers whoever talks to it.
+    """
+
+    mode: str
+    host: str
+    port: int
+
+    @property
+    def url(self) -> str:
+        return f"udp{self.mode}://{self.host}:{self.port}"
+
+
+def parse_endpoint(url: str) -> Endpoint:
+    """Parse MAVSDK-style ``udpout://HOST:PORT`` or ``udpin://HOST:PORT``.
+
+    Raises
+    ------
+    ValueError
+        Another scheme, or no valid port. The message quotes the URL.
+
+    Examples
+    --------
+    >>> parse_endpoint("udpout://127.0.0.1:14540")
+    Endpoint(mode='out', host='127.0.0.1', port=14540)
+    """
+    text = str(url).strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep or scheme not in ("udpout", "udpin"):
+        raise ValueError(f"{url!r}: expected udpout://HOST:PORT or udpin://HOST:PORT")
+    host, sep, port = rest.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"{url!r}: expected udpout://HOST:PORT or udpin://HOST:PORT with a port 1-65535")
+    return Endpoint(scheme[3:], host, int(port))
+
+
+class Link:
+    """A UDP socket plus its MAVLink parser; knows whom it talks to."""
+
+    def __init__(self, endpoint: Endpoint, bind_host: str) -> None:
+        self.endpoint = endpoint
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        if endpoint.mode == "in":
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            self.sock.bind((endpoint.host, endpoint.port))
+            self.remote = None
+        else:
+            self.sock.bind((bind_host, 0))
+            self.remote = (endpoint.host, endpoint.port)
+        self.sock.setblocking(False)
+        self.parser = mavlink.MAVLink(None, srcSystem=255, srcComponent=0)
+        self.parser.robust_parsing = True
+
+    def send(self, data: bytes) -> None:
+        if self.remote is None:
+            return
+        try:
+            self.sock.sendto(data, self.remote)
+        except OSError:  # nobody listening (ICMP port unreachable) is normal for UDP
+            pass
+
+    def receive(self) -> list:
+        out = []
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return out
+            except OSError:  # e.g. connection refused reported on the next call
+                continue
+            if self.endpoint.mode == "in":
+                self.remote = addr
+            msgs = self.parser.parse_buffer(data) or []
+            out.extend(m for m in msgs if m.get_type() != "BAD_DATA")
+
+    def close(self) -> None:
+        self.sock.close()

@@ -1,0 +1,195 @@
+"""The mission protocol (MISSION_ITEM_INT upload, download, clear, set current), vehicle side.
+
+A mixin of :class:`sitl.mavlink_vehicle.MavlinkVehicle`: the handlers use its
+``mav`` encoder, ``_send``, ``statustext``, ``mission`` and flight state. The
+vehicle re-sends each MISSION_REQUEST_INT after :data:`MISSION_ITEM_TIMEOUT_S`,
+up to :data:`MISSION_RETRIES` times, then cancels, as the protocol recommends;
+a mission replaces the old one only once fully received.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import time
+import zlib
+from dataclasses import dataclass, field
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+
+from .mavlink_link import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, Link, px4_custom_mode
+
+__all__ = ["MissionProtocol", "MISSION_ITEM_TIMEOUT_S", "MISSION_RETRIES"]
+
+#: Mission protocol: re-send a MISSION_REQUEST_INT after this long without the item.
+MISSION_ITEM_TIMEOUT_S = 0.25
+#: Mission protocol: re-sends before the vehicle cancels a transfer.
+MISSION_RETRIES = 5
+
+
+@dataclass
+class _Upload:
+    """An upload in progress (the vehicle is the receiver)."""
+
+    partner: tuple
+    link: Link
+    count: int
+    mission_type: int
+    items: list = field(default_factory=list)
+    last_request: float = 0.0
+    retries: int = 0
+
+
+def _item_fields(msg) -> tuple:
+    return (int(msg.frame), int(msg.command), int(msg.autocontinue), float(msg.param1), float(msg.param2),
+            float(msg.param3), float(msg.param4), int(msg.x), int(msg.y), float(msg.z))
+
+
+def _mission_id(items: list) -> int:
+    data = b"".join(struct.pack("<BHBffffiif", *it) for it in items)
+    return zlib.crc32(data) & 0xFFFFFFFF
+
+
+
+class MissionProtocol:
+    """Mission-protocol handlers, mixed into the vehicle."""
+
+    def _on_mission_count(self, msg, src, link) -> None:
+        mtype = getattr(msg, "mission_type", 0)
+        if mtype != mavlink.MAV_MISSION_TYPE_MISSION:
+            result = mavlink.MAV_MISSION_ACCEPTED if msg.count == 0 else mavlink.MAV_MISSION_UNSUPPORTED
+            self._send(self.mav.mission_ack_encode(src[0], src[1], result, mtype), link)
+            return
+        up = self.upload
+        if up is not None and up.partner != src:
+            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_DENIED, mtype), link)
+            return
+        if up is not None and up.count == msg.count and up.items:
+            return  # a duplicate of the COUNT that began this transfer
+        if msg.count == 0:
+            self.upload = None
+            self._replace_mission([], src, link)
+            return
+        self.upload = _Upload(src, link, int(msg.count), mtype)
+        self._request_next(time.monotonic())
+
+    def _request_next(self, now: float) -> None:
+        up = self.upload
+        up.last_request = now
+        self._send(self.mav.mission_request_int_encode(up.partner[0], up.partner[1], len(up.items),
+                                                       up.mission_type), up.link)
+
+    def _on_mission_item_int(self, msg, src, link) -> None:
+        up = self.upload
+        if up is None or up.partner != src:
+            last = self.last_upload
+            if last is not None and last[0] == src and msg.seq == last[1] - 1:
+                # Our final ACK was lost and the sender repeats its last item: acknowledge again.
+                self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, 0), link)
+            return
+        if getattr(msg, "mission_type", 0) != up.mission_type:
+            return
+        if msg.seq != len(up.items):
+            if msg.seq > len(up.items):
+                self._request_next(time.monotonic())  # out of sequence: ask again for the one expected
+            return  # an older duplicate
+        up.items.append(_item_fields(msg))
+        up.retries = 0
+        if len(up.items) < up.count:
+            self._request_next(time.monotonic())
+            return
+        self.upload = None
+        self._replace_mission(up.items, src, link)
+
+    def _on_mission_item(self, msg, src, link) -> None:
+        # Deprecated float MISSION_ITEM: refuse, so the sender switches to the INT protocol.
+        if self.upload is not None and self.upload.partner == src:
+            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_UNSUPPORTED, 0), link)
+            self.upload = None
+
+    def _replace_mission(self, items: list, src, link) -> None:
+        was_flying = self.flight is not None
+        old_current = self.current
+        self.mission = list(items)
+        self.mission_id = _mission_id(self.mission)
+        self.last_upload = (src, len(items), self.mission_id)
+        self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, 0), link)
+        self.statustext(mavlink.MAV_SEVERITY_INFO, f"mission accepted: {len(items)} items")
+        if not items:
+            self.current = 0
+            if was_flying:  # nothing left to fly: hold where we are
+                self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
+        elif was_flying:
+            # PX4 keeps flying the new mission from the same item number when it exists.
+            self._start_flight(min(old_current, len(items) - 1))
+        else:
+            self.current = 0
+        self._send_mission_current()
+
+    def _mission_timeouts(self, now: float) -> None:
+        up = self.upload
+        if up is None or now - up.last_request < MISSION_ITEM_TIMEOUT_S:
+            return
+        if up.retries >= MISSION_RETRIES:
+            self._send(self.mav.mission_ack_encode(up.partner[0], up.partner[1],
+                                                   mavlink.MAV_MISSION_OPERATION_CANCELLED, up.mission_type), up.link)
+            self.statustext(mavlink.MAV_SEVERITY_WARNING, "mission upload timed out: old mission kept")
+            self.upload = None
+            return
+        up.retries += 1
+        self._request_next(now)
+
+    # -- mission protocol: download (the ground station requests, we send)
+
+    def _on_mission_request_list(self, msg, src, link) -> None:
+        mtype = getattr(msg, "mission_type", 0)
+        count = len(self.mission) if mtype == mavlink.MAV_MISSION_TYPE_MISSION else 0
+        self._send(self.mav.mission_count_encode(src[0], src[1], count, mtype), link)
+
+    def _on_mission_request_int(self, msg, src, link) -> None:
+        mtype = getattr(msg, "mission_type", 0)
+        if mtype != mavlink.MAV_MISSION_TYPE_MISSION or not 0 <= msg.seq < len(self.mission):
+            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_INVALID_SEQUENCE, mtype), link)
+            return
+        fr, cmd, ac, p1, p2, p3, p4, x, y, z = self.mission[msg.seq]
+        self._send(self.mav.mission_item_int_encode(src[0], src[1], msg.seq, fr, cmd, int(msg.seq == self.current),
+                                                    ac, p1, p2, p3, p4, x, y, z, mtype), link)
+
+    _on_mission_request = _on_mission_request_int  # deprecated request: answer with the INT item
+
+    def _on_mission_ack(self, msg, src, link) -> None:
+        pass  # the end of a download: nothing to do
+
+    def _on_mission_clear_all(self, msg, src, link) -> None:
+        mtype = getattr(msg, "mission_type", 0)
+        if mtype in (mavlink.MAV_MISSION_TYPE_MISSION, mavlink.MAV_MISSION_TYPE_ALL):
+            if self.upload is not None and self.upload.partner != src:
+                self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_DENIED, mtype), link)
+                return
+            self.upload = None
+            self._replace_mission([], src, link)
+            return
+        self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, mtype), link)
+
+    def _on_mission_set_current(self, msg, src, link) -> None:
+        self._set_current(int(msg.seq))
+
+    def _set_current(self, seq: int) -> bool:
+        if not 0 <= seq < len(self.mission):
+            self.statustext(mavlink.MAV_SEVERITY_WARNING, f"set current refused: no item {seq}")
+            return False
+        if self.flight is not None:
+            return self._start_flight(seq)
+        self.current = seq
+        self._send_mission_current()
+        return True
+
+    def _send_mission_current(self) -> None:
+        total = len(self.mission)
+        state = (mavlink.MISSION_STATE_NO_MISSION if not total else
+                 mavlink.MISSION_STATE_ACTIVE if self.flight is not None and self.armed else
+                 mavlink.MISSION_STATE_NOT_STARTED)
+        self._send(self.mav.mission_current_encode(self.current, total, state, 0))
+
+    # -- commands
