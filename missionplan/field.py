@@ -168,19 +168,6 @@ def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool =
 # ----------------------------------------------------------------------------
 
 
-def _nearest_obstacle_points(scene, x: np.ndarray) -> np.ndarray:
-    from .polytope import closest_points
-
-    best = np.full(len(x), np.inf)
-    near = np.full((len(x), 3), np.nan)
-    for ob in scene.obstacles:
-        c, d = closest_points(x, ob.polytope)
-        better = d < best
-        best[better] = d[better]
-        near[better] = c[better]
-    return near
-
-
 def gimbal_pitch_for(mission, scene) -> np.ndarray | None:
     """Gimbal pitch at each waypoint of ``mission``, degrees (0 level, -90 down).
 
@@ -215,7 +202,9 @@ def gimbal_pitch_for(mission, scene) -> np.ndarray | None:
     if not scene.obstacles:
         out[idx] = 0.0
         return out
-    target = _nearest_obstacle_points(scene, x[idx])
+    from .mission import nearest_surface
+
+    target = nearest_surface(scene, x[idx])[0]
     v = target - x[idx]
     horiz = np.hypot(v[:, 0], v[:, 1])
     pitch = np.degrees(np.arctan2(v[:, 2], horiz))

@@ -15,7 +15,7 @@ import numpy as np
 
 from .scene import Camera, Origin
 
-__all__ = ["Mission", "compass_heading", "facing_yaw", "auto_gimbal_pitch", "from_plan"]
+__all__ = ["Mission", "compass_heading", "nearest_surface", "facing_yaw", "from_plan"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,25 +99,16 @@ def compass_heading(vectors) -> np.ndarray:
     return np.mod(np.degrees(np.arctan2(v[:, 0], v[:, 1])), 360.0)
 
 
-def facing_yaw(scene, indices=None) -> np.ndarray:
-    """Compass degrees from each inspection point towards its nearest obstacle surface point.
+def nearest_surface(scene, points) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest point on any obstacle, and its distance, for each point (metres, local ENU).
 
-    NaN where the scene has no obstacles.
+    NaN points and inf distances where the scene has no obstacles.
     """
     from .polytope import closest_points
 
-    pts = scene.points if indices is None else scene.points[np.asarray(indices)]
-    nearest, best = _nearest_surface(scene, pts, closest_points)
-    if nearest is None:
-        return np.full(len(pts), np.nan)
-    return compass_heading(nearest - pts)
-
-
-def _nearest_surface(scene, pts, closest_points):
-    if not scene.obstacles:
-        return None, None
+    pts = np.atleast_2d(np.asarray(points, float))
     best = np.full(len(pts), np.inf)
-    nearest = np.zeros_like(pts)
+    nearest = np.full_like(pts, np.nan)
     for obs in scene.obstacles:
         c, d = closest_points(pts, obs.polytope)
         better = d < best
@@ -126,16 +117,15 @@ def _nearest_surface(scene, pts, closest_points):
     return nearest, best
 
 
-def auto_gimbal_pitch(scene, indices) -> np.ndarray:
-    """Degrees (0 level, -90 down) aiming from each point at its nearest obstacle point."""
-    from .polytope import closest_points
+def facing_yaw(scene, indices=None) -> np.ndarray:
+    """Compass degrees from each inspection point towards its nearest obstacle surface point.
 
-    pts = scene.points[np.asarray(indices)]
-    nearest, _ = _nearest_surface(scene, pts, closest_points)
-    if nearest is None:
-        return np.zeros(len(pts))
-    v = nearest - pts
-    return np.degrees(np.arctan2(v[:, 2], np.linalg.norm(v[:, :2], axis=1)))
+    NaN where the scene has no obstacles.
+    """
+    pts = scene.points if indices is None else scene.points[np.asarray(indices)]
+    if not scene.obstacles:
+        return np.full(len(pts), np.nan)
+    return compass_heading(nearest_surface(scene, pts)[0] - pts)
 
 
 def from_plan(plan) -> Mission:
@@ -160,13 +150,8 @@ def from_plan(plan) -> Mission:
     stop_yaw = np.where(np.isfinite(wanted), wanted, np.where(np.isfinite(facing), facing, yaw[stop]))
     yaw[stop] = np.mod(stop_yaw, 360.0)
     v = scene.vehicle
-    gimbal = None
-    if scene.camera is not None:
-        gimbal = np.full(len(positions), np.nan)
-        pitch = scene.camera.gimbal_pitch
-        gimbal[stop] = auto_gimbal_pitch(scene, idx) if pitch is None else pitch
     names = tuple(scene.point_names[p] if p >= 0 else "" for p in point)
-    return Mission(
+    mission = Mission(
         name=scene.name,
         origin=scene.origin,
         start=np.asarray(scene.start, float),
@@ -179,6 +164,7 @@ def from_plan(plan) -> Mission:
         acceptance=np.full(len(positions), v.acceptance_radius),
         point=point,
         point_names=names,
-        gimbal_pitch=gimbal,
-        camera=scene.camera,
     )
+    from .field import apply_camera  # camera and gimbal items, when the scene asks for them
+
+    return apply_camera(mission, scene)

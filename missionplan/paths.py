@@ -231,7 +231,8 @@ def tighten(
             if not len(todo):
                 break
             W = V[todo] + s * (target[todo] - V[todo])
-            ok = segments_clearance_ok(obstacles, A[todo], W, clearance) & segments_clearance_ok(obstacles, W, C[todo], clearance)
+            both = segments_clearance_ok(obstacles, np.vstack([A[todo], W]), np.vstack([W, C[todo]]), clearance)
+            ok = both[: len(todo)] & both[len(todo) :]
             newV[todo[ok]] = W[ok]
             moved[todo[ok]] = True
         flat[g] = newV

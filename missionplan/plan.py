@@ -35,7 +35,7 @@ from .roadmap import Roadmap, build_roadmap, sample_free_points
 from .tour import closed_tour, hamiltonian_path, lkh_euclidean
 from .zones import Zone, partition, region_padding
 
-__all__ = ["Plan", "Zone", "RoadmapView", "Legs", "LegPlanner", "plan", "euclidean_tour_length", "scene_region", "DENSIFY_ROUNDS", "REFINE_WINDOW"]
+__all__ = ["Plan", "Zone", "RoadmapView", "Legs", "LegPlanner", "plan", "euclidean_tour", "scene_region", "DENSIFY_ROUNDS", "REFINE_WINDOW"]
 
 log = logging.getLogger("missionplan")
 
@@ -573,7 +573,7 @@ def _tighten_tour(scene, path, labels):
     return out[0], labels[kept[0]]
 
 
-def euclidean_tour(scene, *, runs: int = 1) -> tuple[float, np.ndarray]:
+def euclidean_tour(scene) -> tuple[float, np.ndarray]:
     """Obstacle-free Euclidean closed tour through the depot and every point (LKH).
 
     This ignores obstacles, so no mission visiting these points can be
@@ -591,8 +591,3 @@ def euclidean_tour(scene, *, runs: int = 1) -> tuple[float, np.ndarray]:
         return 0.0, np.zeros(1, int)
     t = np.asarray(lkh_euclidean(pts))
     return float(np.linalg.norm(np.diff(pts[t], axis=0), axis=1).sum()), t[:-1]
-
-
-def euclidean_tour_length(scene, *, runs: int = 1) -> float:
-    """Length of :func:`euclidean_tour`, metres."""
-    return euclidean_tour(scene, runs=runs)[0]
