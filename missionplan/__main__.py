@@ -1,0 +1,5 @@
+"""``python -m missionplan``: the command line."""
+
+from .cli import main
+
+main()
