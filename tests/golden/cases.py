@@ -65,7 +65,8 @@ def run_case(name: str, workdir: Path) -> dict[str, str]:
         if proc.returncode != 0:
             raise RuntimeError(f"{name}{suffix}: exit {proc.returncode}: {proc.stderr.strip()}")
         report = {k: v for k, v in json.loads(proc.stdout).items() if k not in VOLATILE}
-        out[f"report{suffix}"] = _digest(json.dumps(report, sort_keys=True).encode())
+        text = json.dumps(report, sort_keys=True).replace(str(workdir) + "/", "")  # sortie file names, not folders
+        out[f"report{suffix}"] = _digest(text.encode())
         for f in sorted(workdir.glob(f"{name}*{suffix}")):
             out[f.name] = _digest(f.read_bytes())
             f.unlink()
