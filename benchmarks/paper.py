@@ -30,7 +30,7 @@ PAPER = {"hierarchical_s": 35.4, "flat_s": 4.9 * 3600, "ratio": 1.032, "length_m
 _CHILD = r"""
 import json, resource, sys
 from missionplan import examples
-from missionplan.plan import plan
+from missionplan.planning.planner import plan
 from missionplan.scene import parse_scene
 n, method = int(sys.argv[1]), sys.argv[2]
 raw = examples.bridge(n, 30)

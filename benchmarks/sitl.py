@@ -11,7 +11,7 @@ Cases
   distance, time and simulated, with the default ``refine: true`` and with
   the paper's plain Algorithm 1 (``refine: false``); ``wall_s`` is the
   planning time (one run, after the warm-up), ``simulated_s`` the flight
-  time c of the resulting mission flown by :func:`missionplan.flight.fly_mission`.
+  time c of the resulting mission flown by :func:`missionplan.simulate.fly_mission`.
 * ``leg_times``: 3000 random 2-3 point legs of 2-14 m (about the bridge's
   ``cost: simulated`` workload: 6 zones x 435 point pairs x 3 paths = 7830
   legs), median of 3 runs; the projected bridge time is 7830 / throughput.
@@ -52,9 +52,9 @@ def _synthetic():
 
 def _bridge():
     try:
-        from missionplan.flight import mission_waypoints
+        from missionplan.simulate import mission_waypoints
         from missionplan.mission import from_plan
-        from missionplan.plan import plan
+        from missionplan.planning.planner import plan
         from missionplan.scene import load_scene
 
         scene = load_scene(ROOT / "missions" / "bridge.yaml")
@@ -70,9 +70,9 @@ def _cost_rows(params) -> list:
     try:
         import dataclasses
 
-        from missionplan.flight import fly_mission
+        from missionplan.simulate import fly_mission
         from missionplan.mission import from_plan
-        from missionplan.plan import plan
+        from missionplan.planning.planner import plan
         from missionplan.scene import load_scene
 
         scene = load_scene(ROOT / "missions" / "bridge.yaml")

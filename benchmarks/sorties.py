@@ -31,10 +31,11 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from missionplan.examples import bridge  # noqa: E402
-from missionplan.field import DEPOT, SortieError, estimate_flight_time, split_sorties  # noqa: E402
-from missionplan.plan import plan  # noqa: E402
+from missionplan.sorties.split import DEPOT, SortieError, split_sorties  # noqa: E402
+from missionplan.mission.estimate import estimate_flight_time  # noqa: E402
+from missionplan.planning.planner import plan  # noqa: E402
 from missionplan.scene import parse_scene  # noqa: E402
-from missionplan.vrp import vrp_sorties  # noqa: E402
+from missionplan.sorties.vrp import vrp_sorties  # noqa: E402
 
 PARTS = (2, 3, 5)
 

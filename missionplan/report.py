@@ -74,8 +74,8 @@ class PlanReport:
 
 
 def mission_flight_time(mission, vehicle) -> float:
-    """Estimated seconds to fly ``mission``: see :func:`missionplan.field.estimate_flight_time`."""
-    from .field import estimate_flight_time
+    """Estimated seconds to fly ``mission``: see :func:`missionplan.mission.estimate.estimate_flight_time`."""
+    from .mission.estimate import estimate_flight_time
 
     stops = np.r_[False, False, mission.stop, False]
     hold = np.r_[0.0, 0.0, mission.hold, 0.0]

@@ -19,9 +19,9 @@ import numpy as np
 from scipy.spatial import QhullError
 
 from . import _scene_parse as P
-from . import polytope as poly
+from .geometry import polytope as poly
 from .errors import SceneError
-from .polytope import ObstacleSet, Polytope
+from .geometry.polytope import ObstacleSet, Polytope
 
 __all__ = [
     "Origin",

@@ -23,16 +23,16 @@ import os as _os
 # it before anything imports pymavlink.
 _os.environ.setdefault("MAVLINK20", "1")
 
-from .flight import Flight as Flight
-from .flight import Waypoint as Waypoint
-from .flight import fly as fly
-from .flight import leg_times as leg_times
-from .params import ParamsError as ParamsError
-from .params import QuadrotorParams as QuadrotorParams
-from .result import COLUMNS as COLUMNS
-from .result import FlightResult as FlightResult
-from .result import plot_positions as plot_positions
-from .result import trajectory_csv as trajectory_csv
+from sitl.flight import Flight as Flight
+from sitl.flight import Waypoint as Waypoint
+from sitl.flight import fly as fly
+from sitl.flight import leg_times as leg_times
+from sitl.params import ParamsError as ParamsError
+from sitl.params import QuadrotorParams as QuadrotorParams
+from sitl.result import COLUMNS as COLUMNS
+from sitl.result import FlightResult as FlightResult
+from sitl.result import plot_positions as plot_positions
+from sitl.result import trajectory_csv as trajectory_csv
 
 __all__ = [
     "QuadrotorParams",

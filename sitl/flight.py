@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _kernel as K
-from .params import QuadrotorParams
+from sitl import _kernel as K
+from sitl.params import QuadrotorParams
 
 __all__ = ["Waypoint", "Flight", "fly", "leg_times"]
 
@@ -343,7 +343,7 @@ def fly(params: QuadrotorParams, start, waypoints, speed: float, *, dt: float | 
     -------
     FlightResult
     """
-    from .result import FlightResult
+    from sitl.result import FlightResult
 
     fl_dt = params.dt if dt is None else dt
     every = max(1, int(round(record_dt / fl_dt)))

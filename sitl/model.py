@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from . import _kernel
-from .params import QuadrotorParams
+from sitl import _kernel
+from sitl.params import QuadrotorParams
 
 __all__ = ["derivatives", "rotor_inputs", "compass_to_enu_yaw", "enu_to_compass_yaw"]
 

@@ -21,8 +21,8 @@ MISSIONS = _ROOT / "missions"
 from missionplan.cli import app
 from missionplan.export.read import load_flight_plan
 from missionplan.mission import from_plan
-from missionplan.plan import plan
-from missionplan.testing import assert_mission_clear, assert_visits_once, fcl_leg_distances
+from missionplan.planning.planner import plan
+from missionplan.verify.legs import assert_mission_clear, assert_visits_once, fcl_leg_distances
 
 runner = CliRunner()
 BRIDGE = MISSIONS / "bridge.yaml"

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from missionplan.check import check_mission, leg_clearances, read_plan_fence
+from missionplan.verify.check import check_mission, leg_clearances, read_plan_fence
 from missionplan.cli import app
 from missionplan.export.qgc_plan import write_qgc_plan
 from missionplan.export.read import load_flight_plan
-from missionplan.fence import mission_fence
+from missionplan.export.fence import mission_fence
 from missionplan.mission import Mission
-from missionplan.polytope import segment_distance
+from missionplan.geometry.polytope import segment_distance
 from missionplan.scene import Camera, Geofence
 
 from pathlib import Path
@@ -121,8 +121,8 @@ def test_scene_fence_contains_mission_and_catches_a_wanderer(tiny_scene):
 
 def test_fence_margin_is_kept_around_the_path(tiny_scene):
     """Every point 0.99 * margin from a flown vertex is inside the fence polygon."""
-    from missionplan.check import _inside
-    from missionplan.fence import fence_polygon
+    from missionplan.verify.check import _inside
+    from missionplan.export.fence import fence_polygon
 
     m = hand_mission(tiny_scene)
     poly = fence_polygon(m.polyline, 2.0)
@@ -136,7 +136,7 @@ def test_fence_margin_is_kept_around_the_path(tiny_scene):
 
 def test_plan_file_round_trip_and_cli(tiny_scene, tmp_path):
     """Written .plan with camera, gimbal and fence: check passes; a waypoint in the block fails (exit 1)."""
-    from missionplan.field import apply_camera
+    from missionplan.mission.camera import apply_camera
 
     s = dataclasses.replace(tiny_scene, camera=Camera(trigger=True), geofence=Geofence(margin=3.0, max_altitude=10.0),
                             _prepared={})
@@ -160,7 +160,7 @@ def test_plan_file_round_trip_and_cli(tiny_scene, tmp_path):
     wps = [it for it in doc["mission"]["items"] if it["command"] == 16]
     lat0, lon0 = doc["mission"]["plannedHomePosition"][:2]
     # waypoint 4 into the block: start (-3, -3) + (4, 4) m, about 36 / 25 micro-degrees per metre here
-    from missionplan.geodesy import enu_to_geodetic
+    from missionplan.geometry.geodesy import enu_to_geodetic
     lat, lon, _ = enu_to_geodetic([[1.0, 1.0, 0.0]], s.origin)
     wps[3]["params"][4], wps[3]["params"][5] = float(lat[0]), float(lon[0])
     bad = tmp_path / "bad.plan"
@@ -195,7 +195,7 @@ def test_planned_tiny_mission_passes_and_a_moved_waypoint_fails(tiny_scene, tmp_
     """plan() + from_plan() on the tiny scene with camera and fence: MAVSDK imports the .plan,
     check passes; the same file with one stop moved into the block fails, naming the leg."""
     from missionplan.mission import from_plan
-    from missionplan.plan import plan
+    from missionplan.planning.planner import plan
 
     s = dataclasses.replace(tiny_scene, camera=Camera(trigger=True),
                             geofence=Geofence(margin=3.0, max_altitude=10.0), _prepared={})
@@ -211,7 +211,7 @@ def test_planned_tiny_mission_passes_and_a_moved_waypoint_fails(tiny_scene, tmp_
     doc = json.loads(out.read_text())
     wps = [it for it in doc["mission"]["items"] if it["command"] == 16]
     j = next(k for k in range(2, len(m)) if m.stop[k - 1])  # a stop, 1-based, not the first waypoint
-    from missionplan.geodesy import enu_to_geodetic
+    from missionplan.geometry.geodesy import enu_to_geodetic
 
     lat, lon, _ = enu_to_geodetic([[1.0, 1.0, 0.0]], s.origin)  # above the block's centre
     wps[j - 1]["params"][4:6] = [float(lat[0]), float(lon[0])]

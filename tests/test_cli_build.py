@@ -75,7 +75,7 @@ def test_missing_scene_file_exit_2(tmp_path):
 
 
 def test_output_in_missing_folder_fails_before_planning(tmp_path, monkeypatch):
-    import missionplan.plan as plan_module
+    import missionplan.planning.planner as plan_module
 
     def boom(*a, **k):
         raise AssertionError("planned despite a bad output path")

@@ -1,4 +1,4 @@
-"""planner.cost: time and simulated weights (missionplan.cost) on the tiny scene."""
+"""planner.cost: time and simulated weights (missionplan.planning.cost) on the tiny scene."""
 
 from __future__ import annotations
 
@@ -8,14 +8,14 @@ import functools
 import numpy as np
 import pytest
 
-from missionplan import cost
-from missionplan.flight import simulated_leg_times, trapezoid_time
+from missionplan.planning import cost
+from missionplan.simulate import simulated_leg_times, trapezoid_time
 from missionplan.mission import from_plan
-from missionplan.plan import plan
-from missionplan.polytope import segments_clearance_ok
-from missionplan.roadmap import Roadmap
+from missionplan.planning.planner import plan
+from missionplan.geometry.polytope import segments_clearance_ok
+from missionplan.planning.roadmap import Roadmap
 from missionplan.scene import load_scene
-from missionplan.testing import assert_mission_clear, assert_visits_once
+from missionplan.verify.legs import assert_mission_clear, assert_visits_once
 
 
 def _tiny(cost_name="distance", **vehicle):

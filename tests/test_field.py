@@ -8,17 +8,10 @@ import itertools
 import numpy as np
 import pytest
 
-from missionplan.check import check_mission
-from missionplan.field import (
-    DEPOT,
-    STOP_OVERHEAD,
-    SortieError,
-    apply_camera,
-    estimate_flight_time,
-    gimbal_pitch_for,
-    rest_to_rest_time,
-    split_sorties,
-)
+from missionplan.verify.check import check_mission
+from missionplan.sorties.split import DEPOT, SortieError, split_sorties
+from missionplan.mission.estimate import STOP_OVERHEAD, estimate_flight_time, rest_to_rest_time
+from missionplan.mission.camera import apply_camera, gimbal_pitch_for
 from missionplan.mission import Mission
 from missionplan.scene import Camera, parse_scene
 
@@ -203,8 +196,8 @@ def test_planned_tiny_tour_split_in_sorties_passes_check(tiny_scene):
     """The planned tiny tour on a battery of 90 % of its time: several sorties, each a
     Mission that check passes (legs clear, within the battery, by the same estimate)."""
     from missionplan.mission import from_plan
-    from missionplan.plan import plan
-    from missionplan.polytope import segments_clearance_ok
+    from missionplan.planning.planner import plan
+    from missionplan.geometry.polytope import segments_clearance_ok
 
     p = plan(tiny_scene)
     path, pp = np.asarray(p.path), np.asarray(p.path_point)

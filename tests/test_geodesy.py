@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from missionplan.geodesy import enu_to_geodetic, geodetic_to_enu, geodetic_to_enu_at_height
+from missionplan.geometry.geodesy import enu_to_geodetic, geodetic_to_enu, geodetic_to_enu_at_height
 from missionplan.scene import Origin
 
 ORIGIN = Origin(lat=45.4785, lon=9.2272, alt=122.0)

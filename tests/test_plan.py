@@ -16,9 +16,9 @@ SCENES = _ROOT / "tests" / "data" / "scenes"
 from missionplan import examples
 from missionplan.errors import UnreachableError
 from missionplan.mission import from_plan
-from missionplan.plan import plan
+from missionplan.planning.planner import plan
 from missionplan.scene import parse_scene
-from missionplan.testing import assert_mission_clear, assert_visits_once
+from missionplan.verify.legs import assert_mission_clear, assert_visits_once
 
 METHODS = ("hierarchical", "flat")
 
@@ -146,7 +146,7 @@ def test_windowed_refinement_with_limited_searches(monkeypatch):
     on demand; the tour must still visit every point once, stay clear
     (checked with fcl), and be no longer than the plain Algorithm 1.
     """
-    import missionplan.plan as planmod
+    import missionplan.planning.planner as planmod
 
     scene = parse_scene(examples.bridge(3, 8))
     plain = plan(parse_scene({**examples.bridge(3, 8), "planner": {**examples.bridge(3, 8).get("planner", {}), "refine": False}}))

@@ -1,12 +1,12 @@
-"""Exact distances of missionplan.polytope against brute force, sampling and python-fcl."""
+"""Exact distances of missionplan.geometry.polytope against brute force, sampling and python-fcl."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from missionplan import polytope as P
-from missionplan.testing import fcl_leg_distances
+from missionplan.geometry import polytope as P
+from missionplan.verify.legs import fcl_leg_distances
 
 
 def _surface_samples(poly, n_per_tri=4000, rng=None):

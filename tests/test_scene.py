@@ -11,7 +11,7 @@ import yaml
 
 from missionplan import examples
 from missionplan.errors import SceneError
-from missionplan.polytope import point_distance
+from missionplan.geometry.polytope import point_distance
 from missionplan.scene import LIMITS, Camera, Geofence, PlannerParams, Vehicle, load_scene, parse_scene
 
 SCENES = Path(__file__).resolve().parent / "data" / "scenes"

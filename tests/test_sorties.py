@@ -12,11 +12,12 @@ from typer.testing import CliRunner
 from missionplan.cli import app
 from missionplan.cli.build import plan_sorties, sortie_paths, write_sorties
 from missionplan.examples import bridge, dump
-from missionplan.field import DEPOT, estimate_flight_time, split_sorties
+from missionplan.sorties.split import DEPOT, split_sorties
+from missionplan.mission.estimate import estimate_flight_time
 from missionplan.mission import from_plan
-from missionplan.plan import plan
+from missionplan.planning.planner import plan
 from missionplan.scene import parse_scene
-from missionplan.testing import assert_mission_clear
+from missionplan.verify.legs import assert_mission_clear
 
 runner = CliRunner()
 FRACTION = 0.4  # battery as a fraction of the unsplit tour's estimate: about three sorties
@@ -47,7 +48,7 @@ def _sortie_mission(p, s):
 def test_three_batteries_cover_every_point_once_within_the_battery_clear(battery):
     """About three sorties; every point exactly once; each within max_flight_time by the same
     estimate; every leg clear (fcl); the total within 5 % of the best of split and VRP."""
-    from missionplan.vrp import vrp_sorties
+    from missionplan.sorties.vrp import vrp_sorties
 
     _, scene, p, T = battery
     split = split_sorties(p.path, p.path_point, scene, p.legs.leg)
@@ -74,7 +75,7 @@ def test_three_batteries_cover_every_point_once_within_the_battery_clear(battery
 def test_vrp_sorties_are_feasible_and_no_worse_than_its_warm_start(battery):
     """The VRP, seeded with the split, returns routes visiting each point once, each re-estimated
     within the battery, with the legs between them clear."""
-    from missionplan.vrp import vrp_sorties
+    from missionplan.sorties.vrp import vrp_sorties
 
     _, scene, p, _ = battery
     split = split_sorties(p.path, p.path_point, scene, p.legs.leg)

@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from missionplan.tour import brute_force, closed_tour, hamiltonian_path, integer_weights, lkh, tour_length
+from missionplan.planning.tour import brute_force, closed_tour, hamiltonian_path, integer_weights, lkh, tour_length
 
 
 def _sym(n, seed, integer=True):

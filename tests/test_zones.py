@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from missionplan.polytope import box, point_distance
+from missionplan.geometry.polytope import box, point_distance
 from missionplan.scene import parse_scene
-from missionplan.zones import obstacle_clusters, partition
+from missionplan.planning.zones import obstacle_clusters, partition
 
 
 def _scene(obstacles, points, edge_radius=3.0):

@@ -44,7 +44,7 @@ def write_mission(mission, path: Path, scene=None) -> int:
         fence = None
         if scene is not None and scene.geofence is not None:
             try:
-                from ..fence import mission_fence
+                from ..export.fence import mission_fence
             except ImportError:  # pragma: no cover - fence module not installed
                 mission_fence = None
             if mission_fence is not None:
@@ -91,11 +91,11 @@ def plan_sorties(p, scene):
     ``sorties`` is ``None`` when the tour fits (one battery, one mission).
     Otherwise the optimal split of the tour (`split_sorties`, return and
     re-entry legs from the plan's leg planner), then the VRP warm-started
-    from it (`missionplan.vrp.vrp_sorties`); the VRP result is kept only
+    from it (`missionplan.sorties.vrp.vrp_sorties`); the VRP result is kept only
     when feasible and its total estimated time is lower. ``choice`` holds
     both totals (seconds) and the winner.
     """
-    from ..field import DEPOT, split_sorties
+    from ..sorties.split import DEPOT, split_sorties
 
     v = scene.vehicle
     if v.max_flight_time is None and v.max_items is None:
@@ -112,7 +112,7 @@ def plan_sorties(p, scene):
     split = split_sorties(p.path, p.path_point, scene, leg)
     if len(split) == 1:
         return None, None
-    from ..vrp import vrp_sorties
+    from ..sorties.vrp import vrp_sorties
 
     vrp = vrp_sorties(p, split, seed=scene.planner.seed)
     split_total = float(sum(s.time for s in split))
@@ -136,7 +136,7 @@ def _split_reason(p, scene) -> str:
     """Which limits the whole tour exceeds, in words."""
     import numpy as np
 
-    from ..field import estimate_flight_time, mission_item_count
+    from ..mission.estimate import estimate_flight_time, mission_item_count
 
     v = scene.vehicle
     pp = np.asarray(p.path_point)
@@ -166,7 +166,7 @@ def build(
     estimated flight time, waypoint count and time per planning phase.
     """
     from ..mission import from_plan
-    from ..plan import plan
+    from ..planning.planner import plan
     from ..report import plan_report
     from ..scene import load_scene
 

@@ -24,7 +24,7 @@ def check(
 
     Exit status: 0 when every check passes, 1 when one fails, 2 on bad input.
     """
-    from ..check import check_mission, read_plan_fence
+    from ..verify.check import check_mission, read_plan_fence
     from ..export.read import load_flight_plan
     from ..scene import load_scene
 

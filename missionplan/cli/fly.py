@@ -55,14 +55,14 @@ def _load_params(model: Path | None):
 
 def _inputs(path: Path, scene_path: Path | None):
     """``(scene or None, start, waypoints, speed, label)`` from a scene or a mission file."""
-    from ..flight import flightplan_waypoints, mission_waypoints
+    from ..simulate import flightplan_waypoints, mission_waypoints
     from ..scene import load_scene
 
     if path.suffix.lower() in _SCENE_SUFFIXES:
         if scene_path is not None:
             raise MissionFileError(f"--scene {scene_path}: not needed when MISSION is a scene ({path})")
         from ..mission import from_plan
-        from ..plan import plan
+        from ..planning.planner import plan
 
         scene = load_scene(path)
         mission = from_plan(plan(scene))
@@ -132,7 +132,7 @@ def fly(
     trajectory nearer an obstacle than half the scene's clearance fails
     (exit 1) after writing the requested outputs.
     """
-    from ..flight import SAFETY_FRACTION, check_clearance, obstacle_distance
+    from ..simulate import SAFETY_FRACTION, check_clearance, obstacle_distance
 
     with fail_cleanly():
         is_scene = mission.suffix.lower() in _SCENE_SUFFIXES
@@ -182,7 +182,7 @@ def _fly_mavlink(mission: Path, scene: Path | None, is_scene: bool, connect, sit
         raise MissionFileError(f"--scene {scene}: not needed when MISSION is a scene ({mission})")
     from ..export.qgc_plan import write_qgc_plan
     from ..mission import from_plan
-    from ..plan import plan
+    from ..planning.planner import plan
     from ..scene import load_scene
 
     with tempfile.TemporaryDirectory(prefix="missionplan-fly-") as tmp:

@@ -2,7 +2,7 @@
 
 `fly_mavlink` is called by the ``fly`` command (``cli/fly.py``). With
 ``connect`` it talks to whatever vehicle is there; with ``sitl`` it first
-starts the built-in vehicle (`sitl.mavlink_vehicle`) on a loopback port and
+starts the built-in vehicle (`missionplan.mavlink.vehicle`) on a loopback port and
 then does exactly the same, through MAVSDK.
 """
 
@@ -51,7 +51,7 @@ def _mission_file(mission: Path | None, scene: Path | None, tmp: Path) -> Path:
         raise MissionFileError("fly: give a MISSION.plan (or a scene to plan one)")
     from ..export.qgc_plan import write_qgc_plan
     from ..mission import Mission
-    from ..plan import plan
+    from ..planning.planner import plan
     from ..scene import load_scene
 
     from_plan = getattr(Mission, "from_plan", None)
@@ -64,7 +64,7 @@ def _mission_file(mission: Path | None, scene: Path | None, tmp: Path) -> Path:
 
 def _start_sitl(scene: Path | None, plan_path: Path, speedup: float, model: Path | None):
     """The built-in vehicle on a thread, sending to a free loopback port; returns (vehicle, stop, url)."""
-    from sitl.mavlink_vehicle import MavlinkVehicle
+    from ..mavlink.vehicle import MavlinkVehicle
 
     from ..export.qgc_plan import read_qgc_plan
 
@@ -109,7 +109,7 @@ def fly_mavlink(mission: Path | None, scene: Path | None, connect: str | None, s
         not end landed (SafetyError, exit 1). The CLI's ``fail_cleanly``
         turns these into one line.
     """
-    from ..link import VehicleLink, fly_mission, report_json
+    from ..mavlink.client import VehicleLink, fly_mission, report_json
 
     if (connect is None) == (not sitl):
         raise MissionFileError("fly: give either --connect URL or --sitl --mavlink")

@@ -60,7 +60,7 @@ def show(
         if mission_path is not None:
             mission = load_mission_for(scene, mission_path)
         else:
-            from ..plan import plan as make_plan
+            from ..planning.planner import plan as make_plan
 
             say = (lambda msg: stderr.print(msg, markup=False, style="dim")) if is_tty() else None
             plan = make_plan(scene, observer=say)

@@ -60,7 +60,7 @@ def sitl(
 
 
 def _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_landing):
-    from sitl.mavlink_vehicle import DEFAULT_OUTS, MavlinkVehicle
+    from ..mavlink.vehicle import DEFAULT_OUTS, MavlinkVehicle
 
     if (scene is None) == (home is None):
         raise SceneError("--scene/--home", "give exactly one of --scene SCENE.yaml or --home LAT,LON,ALT")

@@ -24,7 +24,7 @@ def upload(
                                            "each request.")] = 10.0,
 ) -> None:
     """Upload MISSION to a MAVLink vehicle through MAVSDK, download it back and compare item by item."""
-    from ..link import VehicleLink, report_json, upload_mission
+    from ..mavlink.client import VehicleLink, report_json, upload_mission
 
     with fail_cleanly():
         with VehicleLink(connect, timeout=timeout) as link:

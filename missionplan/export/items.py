@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ExportError
-from ..geodesy import enu_to_geodetic
+from ..geometry.geodesy import enu_to_geodetic
 
 __all__ = [
     "MavItem",

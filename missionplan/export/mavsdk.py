@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MissionFileError
-from ..geodesy import enu_to_geodetic
+from ..geometry.geodesy import enu_to_geodetic
 from .items import _require_origin, mission_items
 
 __all__ = [

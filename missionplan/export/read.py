@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MissionFileError
-from ..geodesy import geodetic_to_enu, geodetic_to_enu_at_height
+from ..geometry.geodesy import geodetic_to_enu, geodetic_to_enu_at_height
 from .items import (
     DO_CHANGE_SPEED,
     DO_GIMBAL_MANAGER_PITCHYAW,

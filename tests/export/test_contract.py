@@ -15,7 +15,7 @@ from pymavlink import mavwp
 
 from missionplan.export import home_position, mission_items, write_qgc_plan, write_qgc_wpl
 from missionplan.export.mavsdk import mavsdk_import_plan, mavsdk_import_wpl, mavsdk_mission_raw_items
-from missionplan.geodesy import geodetic_to_enu_at_height
+from missionplan.geometry.geodesy import geodetic_to_enu_at_height
 
 POSITIONAL = (0, 3, 5, 6)
 

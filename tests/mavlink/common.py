@@ -88,7 +88,7 @@ class VehicleProcess:
 
 def start_vehicle_thread(**kw):
     """An in-process vehicle (stand-in simulator unless ``sim`` is given); returns (vehicle, stop_event)."""
-    from sitl.mavlink_vehicle import MavlinkVehicle
+    from missionplan.mavlink.vehicle import MavlinkVehicle
     from tests.mavlink import kinematic
 
     kw.setdefault("home", HOME)

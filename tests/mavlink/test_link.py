@@ -1,4 +1,4 @@
-"""missionplan.link (MAVSDK) against the SITL vehicle in this process, and against silent peers."""
+"""missionplan.mavlink.client (MAVSDK) against the SITL vehicle in this process, and against silent peers."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import time
 import pytest
 
 from missionplan.errors import LinkError
-from missionplan.link import VehicleLink, compare_items, fly_mission, item_tuple, upload_mission
+from missionplan.mavlink.client import VehicleLink, compare_items, fly_mission, item_tuple, upload_mission
 from tests.mavlink.common import HOME, free_port, start_vehicle_thread, wait_until, write_small_plan
 
 pytestmark = pytest.mark.timeout(90)
@@ -116,7 +116,7 @@ def test_vehicle_that_never_answers_the_mission_protocol(tmp_path):
 
 def test_flying_into_an_obstacle_is_a_crash(tmp_path):
     """With a scene, a leg through an obstacle ends in a crash: STATUSTEXT naming it, vehicle disarmed."""
-    from missionplan.link import upload_mission
+    from missionplan.mavlink.client import upload_mission
     from missionplan.scene import parse_scene
 
     scene = parse_scene({

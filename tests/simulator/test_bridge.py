@@ -19,8 +19,8 @@ def test_bridge_mission_flies_every_stop_in_order_within_bounds():
     the rest-to-rest trapezoid time of the same legs at the model's braking
     acceleration (and c >= L/v always holds).
     """
-    from missionplan.flight import SAFETY_FRACTION, fly_mission, mission_waypoints
-    from missionplan.plan import plan
+    from missionplan.simulate import SAFETY_FRACTION, fly_mission, mission_waypoints
+    from missionplan.planning.planner import plan
     from missionplan.scene import load_scene
 
     scene = load_scene(ROOT / "missions" / "bridge.yaml")
@@ -34,7 +34,7 @@ def test_bridge_mission_flies_every_stop_in_order_within_bounds():
     L = mission.length
     holds = float(mission.hold[mission.stop].sum())
     import sitl
-    from missionplan.flight import trapezoid_time
+    from missionplan.simulate import trapezoid_time
 
     poly = mission.polyline
     ends = [0, 1] + [2 + j for j in stops] + [len(poly) - 2, len(poly) - 1]

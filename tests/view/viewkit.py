@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from missionplan import polytope
+from missionplan.geometry import polytope
 from missionplan.mission import Mission
-from missionplan.plan import Plan, RoadmapView, Zone
+from missionplan.planning.planner import Plan, RoadmapView, Zone
 from missionplan.scene import Obstacle, PlannerParams, Scene, Vehicle
 
 

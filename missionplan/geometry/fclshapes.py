@@ -1,9 +1,9 @@
 """python-fcl shapes for checks that must not share code with the planner's geometry.
 
-Used by :mod:`missionplan.check` (the field check of any mission) and
-:mod:`missionplan.testing` (the tests' independent clearance check). The
+Used by :mod:`missionplan.verify.check` (the field check of any mission) and
+:mod:`missionplan.verify.legs` (the tests' independent clearance check). The
 planner itself never uses fcl: its exact distances live in
-:mod:`missionplan.polytope`. Metres, local ENU.
+:mod:`missionplan.geometry.polytope`. Metres, local ENU.
 """
 
 from __future__ import annotations

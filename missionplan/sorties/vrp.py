@@ -1,20 +1,20 @@
 """Battery sorties as a vehicle routing problem (PyVRP behind one function).
 
 `vrp_sorties` takes a plan whose tour was split into sorties by
-:func:`missionplan.field.split_sorties` ("route first, cluster second")
+:func:`missionplan.sorties.split.split_sorties` ("route first, cluster second")
 and solves the same problem as a distance- and duration-constrained VRP:
 one depot (the point above ``start``), every inspection point a client,
 each route one battery. The split's sorties seed the search, so the VRP
 result is never worse than the split by the solver's own costs; it is
 then flown with real legs and re-estimated with
-:func:`~missionplan.field.estimate_flight_time`, and the caller keeps it
+:func:`~missionplan.mission.estimate.estimate_flight_time`, and the caller keeps it
 only when that total is lower.
 
 The VRP's costs
 ---------------
 Every inspection point is a stop, so each leg is flown rest to rest:
 
-* arc duration ``a -> b``: :func:`~missionplan.field.rest_to_rest_time` of
+* arc duration ``a -> b``: :func:`~missionplan.mission.estimate.rest_to_rest_time` of
   the leg's length at ``max_speed`` (the braking and re-acceleration
   overhead of each stop is in it), plus the take-off climb on arcs leaving
   the depot and the landing descent on arcs entering it;
@@ -27,9 +27,9 @@ Every inspection point is a stop, so each leg is flown rest to rest:
 Leg lengths. Between the depot and every point, and between each point and
 its :data:`NEIGHBOURS` nearest (straight-line) points: the straight segment
 when it keeps ``vehicle.clearance`` (exact check,
-:func:`missionplan.polytope.segments_clearance_ok`; the roadmap leg of such
+:func:`missionplan.geometry.polytope.segments_clearance_ok`; the roadmap leg of such
 a pair is that segment), else the leg the plan's
-:class:`~missionplan.plan.LegPlanner` plans on the roadmap. The legs the
+:class:`~missionplan.planning.planner.LegPlanner` plans on the roadmap. The legs the
 split's sorties fly (the tour's own legs between consecutive points, the
 return and re-entry legs) keep their own polylines and lengths, so the
 warm start is costed as flown. Every other
@@ -50,7 +50,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .field import CLIMB_SPEED, DEPOT, DESCENT_SPEED, STOP_OVERHEAD, Sortie, estimate_flight_time, rest_to_rest_time
+from ..mission.estimate import CLIMB_SPEED, DESCENT_SPEED, STOP_OVERHEAD, estimate_flight_time, rest_to_rest_time
+from .split import DEPOT, Sortie
 
 __all__ = ["VrpResult", "vrp_sorties", "iteration_budget", "NEIGHBOURS", "FAR_FACTOR", "TIME_LIMIT", "ITERATIONS", "NEAR_LIMIT"]
 
@@ -117,7 +118,7 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_L
     plan : Plan
         Its ``scene`` (vehicle limits, camera) and ``legs`` (the leg planner) are used.
     split : list of Sortie
-        The split's sorties (:func:`~missionplan.field.split_sorties`): the initial solution.
+        The split's sorties (:func:`~missionplan.sorties.split.split_sorties`): the initial solution.
     seed : int
         PyVRP's seed: the same seed and budget give the same routes.
     time_limit : float or None
@@ -217,7 +218,7 @@ def _lengths(plan, neighbours: int, known: dict):
     """Leg lengths (1 + k, 1 + k), index 0 the depot; the clear pairs; counts; vertices per leg."""
     from scipy.spatial import cKDTree
 
-    from .polytope import segments_clearance_ok
+    from ..geometry.polytope import segments_clearance_ok
 
     scene = plan.scene
     X = np.vstack([scene.depot[None], scene.points])

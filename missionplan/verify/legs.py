@@ -3,14 +3,14 @@
 :func:`assert_mission_clear` measures every leg a :class:`~missionplan.mission.Mission`
 flies (start, take-off climb, waypoints, landing) against every obstacle with
 python-fcl (GJK on ``fcl.Convex``), sharing no code with the planner's own
-exact distances in :mod:`missionplan.polytope`. Distances in metres, local ENU.
+exact distances in :mod:`missionplan.geometry.polytope`. Distances in metres, local ENU.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .fclgeom import fcl_convex, fcl_segment
+from ..geometry.fclshapes import fcl_convex, fcl_segment
 
 __all__ = ["fcl_convex", "fcl_leg_distances", "assert_mission_clear", "assert_visits_once"]
 

@@ -1,6 +1,6 @@
 """The vehicle's side of a MAVLink link: PX4 mode encoding, UDP endpoints and sockets.
 
-Part of :mod:`sitl.mavlink_vehicle`; see there.
+Part of :mod:`missionplan.mavlink.vehicle`; see there.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@
 produces (a :class:`~missionplan.mission.Mission`, or a mission file read
 back by :mod:`missionplan.export.read`) into :class:`sitl.Waypoint` lists,
 measures clearance with the exact polytope distances of
-:mod:`missionplan.polytope`, and holds the planner's cheap time model
+:mod:`missionplan.geometry.polytope`, and holds the planner's cheap time model
 (:func:`trapezoid_time`) and simulated edge weights (:func:`simulated_leg_times`).
 """
 
@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from .errors import MissionFileError, SafetyError
-from .polytope import ObstacleSet, point_distance
+from .geometry.polytope import ObstacleSet, point_distance
 
 __all__ = [
     "SAFETY_FRACTION",
@@ -105,7 +105,7 @@ def flightplan_waypoints(fp, scene=None, acceptance: float = 0.3):
 def obstacle_distance(obstacles: ObstacleSet):
     """A ``distance(points (m, 3)) -> (m,)`` callable: metres to the nearest obstacle (0 inside).
 
-    Exact (:func:`missionplan.polytope.point_distance`), with bounding boxes
+    Exact (:func:`missionplan.geometry.polytope.point_distance`), with bounding boxes
     skipping polytopes that cannot be nearer than the best found so far.
     """
 

@@ -1,7 +1,7 @@
 """Missions to and from a MAVLink vehicle, through MAVSDK (the ``mavsdk`` 4.x package).
 
 One code path for every vehicle: a PX4 SITL, a real drone, or the built-in
-simulator (`sitl.mavlink_vehicle`). :class:`VehicleLink` connects with a
+simulator (`missionplan.mavlink.vehicle`). :class:`VehicleLink` connects with a
 MAVSDK connection URL (``udpin://0.0.0.0:14540``, ``udpout://HOST:PORT``,
 ``tcpout://HOST:PORT``, ``serial:///dev/ttyUSB0:57600``), then:
 
@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from .errors import LinkError, MissionFileError
+from ..errors import LinkError, MissionFileError
 
 __all__ = [
     "VehicleLink",
@@ -430,7 +430,7 @@ class VehicleLink:
         """
         from mavsdk.plugins.telemetry import LandedState
 
-        from .geodesy import geodetic_to_enu
+        from ..geometry.geodesy import geodetic_to_enu
 
         events: queue.Queue = queue.Queue()
         subs = [
@@ -560,7 +560,7 @@ def import_plan_items(path, mission_raw) -> tuple[list, tuple]:
     home : (lat deg, lon deg, alt m AMSL)
         The plan's ``plannedHomePosition``.
     """
-    from .export.qgc_plan import read_qgc_plan
+    from ..export.qgc_plan import read_qgc_plan
 
     path = Path(path)
     home, ours = read_qgc_plan(path)  # MissionFileError naming the problem

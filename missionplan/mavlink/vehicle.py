@@ -52,7 +52,7 @@ import numpy as np
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from .mavlink_link import (  # noqa: E402
+from .udp import (
     PX4_MAIN_AUTO,
     PX4_SUB_AUTO_LOITER,
     PX4_SUB_AUTO_MISSION,
@@ -61,7 +61,7 @@ from .mavlink_link import (  # noqa: E402
     parse_endpoint,
     px4_custom_mode,
 )
-from .mission_protocol import MISSION_ITEM_TIMEOUT_S, MISSION_RETRIES, MissionProtocol, _Upload  # noqa: E402
+from .protocol import MISSION_ITEM_TIMEOUT_S, MISSION_RETRIES, MissionProtocol, _Upload  # noqa: E402
 
 __all__ = [
     "MavlinkVehicle",
@@ -143,7 +143,7 @@ class MavlinkVehicle(MissionProtocol):
     def __init__(self, *, home=None, scene=None, outs=DEFAULT_OUTS, speedup: float = 1.0,
                  bind_host: str = "127.0.0.1", params=None, dt: float | None = None, yaw_mode: int = 0,
                  body_radius: float = 0.1, sim=None, on_event: Callable | None = None) -> None:
-        from missionplan.geodesy import enu_to_geodetic, geodetic_to_enu
+        from ..geometry.geodesy import enu_to_geodetic, geodetic_to_enu
 
         if sim is None:
             import sitl as sim  # noqa: PLC0415 - the simulator package, loaded on use
@@ -307,7 +307,7 @@ class MavlinkVehicle(MissionProtocol):
     def _check_crash(self, p0: np.ndarray, p1: np.ndarray) -> None:
         if self.scene is None or not self.scene.obstacles:
             return
-        from missionplan.polytope import segments_clearance_ok
+        from ..geometry.polytope import segments_clearance_ok
 
         ok = segments_clearance_ok(self.scene.obstacle_set, p0[None, :], p1[None, :], self.body_radius)
         if bool(ok[0]):
@@ -324,7 +324,7 @@ class MavlinkVehicle(MissionProtocol):
         self.statustext(mavlink.MAV_SEVERITY_CRITICAL, "crash: vehicle disarmed")
 
     def _obstacle_near(self, p: np.ndarray) -> str:
-        from missionplan.polytope import point_distance
+        from ..geometry.polytope import point_distance
 
         d = [float(point_distance(p[None, :], o.polytope)[0]) for o in self.scene.obstacles]
         return self.scene.obstacles[int(np.argmin(d))].name
@@ -366,9 +366,9 @@ class MavlinkVehicle(MissionProtocol):
 
     def _build_plan(self, items: list) -> _Plan:
         """Interpret stored items with the project's reader (`waypoints_from_items`)."""
-        from missionplan.export.items import MavItem
-        from missionplan.export.read import waypoints_from_items
-        from missionplan.flight import flightplan_waypoints
+        from ..export.items import MavItem
+        from ..export.read import waypoints_from_items
+        from ..simulate import flightplan_waypoints
 
         mav_items = []
         for fr, cmd, ac, p1, p2, p3, p4, x, y, z in items:

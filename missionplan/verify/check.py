@@ -21,7 +21,7 @@ and the scene, and answers a field team's questions one row each:
 ``items``
     The mission's item count is at most ``vehicle.max_items``.
 ``flight time``
-    The estimate of :func:`missionplan.field.estimate_flight_time` is at
+    The estimate of :func:`missionplan.mission.estimate.estimate_flight_time` is at
     most ``vehicle.max_flight_time``.
 ``landing``
     The mission ends with a NAV_LAND at ``start``; ``no RTL``: it has no
@@ -40,10 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .fclgeom import fcl_convex, fcl_segment
+from ..geometry.fclshapes import fcl_convex, fcl_segment
 
-from .errors import MissionFileError
-from .field import estimate_flight_time, mission_item_count
+from ..errors import MissionFileError
+from ..mission.estimate import estimate_flight_time, mission_item_count
 
 __all__ = ["CheckRow", "CheckReport", "check_mission", "read_plan_fence", "leg_clearances", "TOLERANCE", "FENCE_STEP"]
 
@@ -132,8 +132,8 @@ class _Flown:
 
 
 def _from_mission(m, scene) -> _Flown:
-    from .export.items import mission_items
-    from .scene import Origin
+    from ..export.items import mission_items
+    from ..scene import Origin
 
     start = np.asarray(m.start, float)
     top = np.asarray(m.takeoff_point, float)
@@ -300,7 +300,7 @@ def read_plan_fence(path) -> dict | None:
 
 def _fence_polygons(fence, scene) -> list:
     """``[(inclusion, (v, 2) local ENU metres)]`` of a fence dict (ours or `read_plan_fence`'s)."""
-    from .geodesy import geodetic_to_enu
+    from ..geometry.geodesy import geodetic_to_enu
 
     if fence is None:
         return []
@@ -394,7 +394,7 @@ def check_mission(mission, scene, *, fence: dict | None = None, tolerance: float
         max_flight_time, max_items) and ``geofence``.
     fence : dict, optional
         The mission's fence: `read_plan_fence` of its file, or what
-        `missionplan.fence.mission_fence` gives (``{"polygon": [[lat, lon],
+        `missionplan.export.fence.mission_fence` gives (``{"polygon": [[lat, lon],
         ...]}``). When omitted for a Mission of a scene with a ``geofence``,
         the fence `mission_fence` would write is checked.
     tolerance : float
@@ -406,12 +406,12 @@ def check_mission(mission, scene, *, fence: dict | None = None, tolerance: float
         Rows ``clearance``, ``fence``, ``altitude``, ``items``,
         ``flight time``, ``landing``, ``no RTL``.
     """
-    from .mission import Mission
+    from ..mission import Mission
 
     is_mission = isinstance(mission, Mission)
     f = _from_mission(mission, scene) if is_mission else _from_flight_plan(mission, scene)
     if is_mission and fence is None and scene.geofence is not None and scene.origin is not None:
-        from .fence import mission_fence
+        from ..export.fence import mission_fence
 
         fence = mission_fence(mission, scene)
     rows = []

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
-from .polytope import ObstacleSet, segments_clearance_ok
+from ..geometry.polytope import ObstacleSet, segments_clearance_ok
 from .roadmap import Roadmap
 
 __all__ = ["Closure", "shortest_path_closure", "chain", "walk_predecessors", "smooth_chains", "tighten", "polyline_length"]

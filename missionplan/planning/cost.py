@@ -7,7 +7,7 @@ them into the weights the TSPs minimise.
     The leg length itself, metres.
 ``time``
     Seconds on a rest-to-rest trapezoidal speed profile
-    (:func:`missionplan.flight.trapezoid_time`): ``vehicle.max_speed``,
+    (:func:`missionplan.simulate.trapezoid_time`): ``vehicle.max_speed``,
     accelerating and braking at the simulator's ``brake_accel``
     (:class:`sitl.QuadrotorParams`, 1 m/s^2 by default), plus
     ``vehicle.hold_time``. Every inspection point is a stop, so every leg
@@ -60,7 +60,7 @@ def leg_accel() -> float:
 
 
 def _trapezoid(scene, lengths: np.ndarray) -> np.ndarray:
-    from .flight import trapezoid_time
+    from ..simulate import trapezoid_time
 
     L = np.asarray(lengths, float)
     W = trapezoid_time(L, scene.vehicle.max_speed, leg_accel(), hold=scene.vehicle.hold_time)
@@ -74,7 +74,7 @@ def zone_weights(scene, legs) -> np.ndarray:
 
     Parameters
     ----------
-    legs : missionplan.plan.Legs
+    legs : missionplan.planning.planner.Legs
         ``legs.length`` (t, t) metres and ``legs.polylines`` {(a, b): (k, 3)}.
 
     Returns
@@ -116,7 +116,7 @@ def global_weights(scene, lengths: np.ndarray) -> np.ndarray:
 
 def _simulate(scene, polylines) -> np.ndarray:
     """Simulated seconds (plus hold) of each polyline from rest to a stop; NaN -> trapezoid time."""
-    from .flight import simulated_leg_times
+    from ..simulate import simulated_leg_times
     from .paths import polyline_length
 
     v = scene.vehicle
@@ -193,14 +193,14 @@ def simulated_zone_legs(scene, roadmap, legs):
 
     Parameters
     ----------
-    roadmap : missionplan.roadmap.Roadmap
+    roadmap : missionplan.planning.roadmap.Roadmap
         The zone's roadmap; its terminals are the zone's points, in order.
-    legs : missionplan.plan.Legs
+    legs : missionplan.planning.planner.Legs
         The smoothed shortest legs (the first path of each pair).
 
     Returns
     -------
-    legs : missionplan.plan.Legs
+    legs : missionplan.planning.planner.Legs
         The fastest smoothed path of each pair and its length, metres.
     weights : (t, t) float
         Its simulated seconds from rest to a stop, plus ``hold_time``;

@@ -29,7 +29,7 @@ from typing import Callable
 import numpy as np
 
 from .cost import global_weights, zone_weights
-from .errors import UnreachableError
+from ..errors import UnreachableError
 from .paths import chain, polyline_length, shortest_path_closure, smooth_chains, tighten
 from .roadmap import Roadmap, build_roadmap, sample_free_points
 from .tour import closed_tour, hamiltonian_path, lkh_euclidean
@@ -212,7 +212,7 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     ----------
     scene : Scene
     method : "hierarchical" (Algorithm 1) or "flat" (one roadmap, one TSP)
-    solver : TSP solver, see :mod:`missionplan.tour` (default LKH via elkai)
+    solver : TSP solver, see :mod:`missionplan.planning.tour` (default LKH via elkai)
     observer : called with a short message at each stage (progress display)
 
     Raises

@@ -16,7 +16,7 @@ from scipy.sparse.csgraph import connected_components
 
 from dataclasses import dataclass
 
-from .polytope import point_distance, polytope_distance
+from ..geometry.polytope import point_distance, polytope_distance
 
 __all__ = ["Zone", "point_obstacle_distances", "obstacle_clusters", "partition", "region_padding"]
 

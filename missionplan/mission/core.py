@@ -13,9 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scene import Camera, Origin
+from ..geometry.surfaces import compass_heading, facing_yaw
+from ..scene import Camera, Origin
+from .camera import apply_camera
 
-__all__ = ["Mission", "compass_heading", "nearest_surface", "facing_yaw", "from_plan"]
+__all__ = ["Mission", "from_plan"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,47 +89,6 @@ class Mission:
         return float(np.linalg.norm(np.diff(self.polyline, axis=0), axis=1).sum())
 
 
-def compass_heading(vectors) -> np.ndarray:
-    """Compass degrees [0, 360) of ENU direction vectors (0 north, 90 east).
-
-    Examples
-    --------
-    >>> compass_heading([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]).tolist()
-    [90.0, 180.0]
-    """
-    v = np.atleast_2d(np.asarray(vectors, float))
-    return np.mod(np.degrees(np.arctan2(v[:, 0], v[:, 1])), 360.0)
-
-
-def nearest_surface(scene, points) -> tuple[np.ndarray, np.ndarray]:
-    """Nearest point on any obstacle, and its distance, for each point (metres, local ENU).
-
-    NaN points and inf distances where the scene has no obstacles.
-    """
-    from .polytope import closest_points
-
-    pts = np.atleast_2d(np.asarray(points, float))
-    best = np.full(len(pts), np.inf)
-    nearest = np.full_like(pts, np.nan)
-    for obs in scene.obstacles:
-        c, d = closest_points(pts, obs.polytope)
-        better = d < best
-        best[better] = d[better]
-        nearest[better] = c[better]
-    return nearest, best
-
-
-def facing_yaw(scene, indices=None) -> np.ndarray:
-    """Compass degrees from each inspection point towards its nearest obstacle surface point.
-
-    NaN where the scene has no obstacles.
-    """
-    pts = scene.points if indices is None else scene.points[np.asarray(indices)]
-    if not scene.obstacles:
-        return np.full(len(pts), np.nan)
-    return compass_heading(nearest_surface(scene, pts)[0] - pts)
-
-
 def from_plan(plan) -> Mission:
     """The mission that flies a plan: take-off, its path, landing at ``start``.
 
@@ -165,6 +126,4 @@ def from_plan(plan) -> Mission:
         point=point,
         point_names=names,
     )
-    from .field import apply_camera  # camera and gimbal items, when the scene asks for them
-
     return apply_camera(mission, scene)

@@ -18,8 +18,8 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .errors import ExportError
-from .geodesy import enu_to_geodetic
+from ..errors import ExportError
+from ..geometry.geodesy import enu_to_geodetic
 
 __all__ = ["SIDES", "fence_polygon", "mission_fence"]
 

@@ -1,6 +1,6 @@
 """The mission protocol (MISSION_ITEM_INT upload, download, clear, set current), vehicle side.
 
-A mixin of :class:`sitl.mavlink_vehicle.MavlinkVehicle`: the handlers use its
+A mixin of :class:`missionplan.mavlink.vehicle.MavlinkVehicle`: the handlers use its
 ``mav`` encoder, ``_send``, ``statustext``, ``mission`` and flight state. The
 vehicle re-sends each MISSION_REQUEST_INT after :data:`MISSION_ITEM_TIMEOUT_S`,
 up to :data:`MISSION_RETRIES` times, then cancels, as the protocol recommends;
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from .mavlink_link import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, Link, px4_custom_mode
+from .udp import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, Link, px4_custom_mode
 
 __all__ = ["MissionProtocol", "MISSION_ITEM_TIMEOUT_S", "MISSION_RETRIES"]
 

@@ -1,0 +1,1 @@
+"""Geometry: convex polytopes and exact clearance, nearest surfaces and headings, fcl shapes, geodesy."""

@@ -1,0 +1,1 @@
+"""MAVLink: the MAVSDK client (:mod:`.client`) and the simulated vehicle (:mod:`.vehicle`) around ``sitl``."""

@@ -1,0 +1,1 @@
+"""Verification independent of the planner: ``missionplan check`` and the fcl leg checks."""
