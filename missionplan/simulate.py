@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from .errors import MissionFileError, SafetyError
+from .export.items import item_stops
 from .geometry.polytope import ObstacleSet, point_distance
 
 __all__ = [
@@ -32,11 +33,6 @@ __all__ = [
 #: ``clearance`` fails ``missionplan fly`` (the planned legs keep the full
 #: clearance; corner cutting inside r-bar and overshoot eat into it).
 SAFETY_FRACTION = 0.5
-
-#: A mission-file waypoint this near (metres) an inspection point of the
-#: scene is taken as a stop there.
-STOP_MATCH = 0.01
-
 
 def mission_waypoints(mission) -> list:
     """The simulator's waypoints for ``mission``: take-off, its waypoints, landing.
@@ -65,11 +61,10 @@ def mission_waypoints(mission) -> list:
 def flightplan_waypoints(fp, scene=None, acceptance: float = 0.3):
     """``(start, waypoints, speed)`` of a mission file read by :func:`missionplan.export.read.load_flight_plan`.
 
-    A file does not say which waypoints are stops. A waypoint is a stop when
-    it holds (param1 > 0) or, given the ``scene``, when it lies within
-    :data:`STOP_MATCH` of one of its inspection points. Waypoints without an
-    acceptance radius take the scene's ``acceptance_radius`` (else
-    ``acceptance``).
+    Stops come from the items alone (:func:`missionplan.export.items.item_stops`:
+    a hold in param 1), with or without ``scene``; nothing is matched by
+    distance. Waypoints without an acceptance radius take the scene's
+    ``acceptance_radius`` (else ``acceptance``).
 
     Raises
     ------
@@ -84,10 +79,7 @@ def flightplan_waypoints(fp, scene=None, acceptance: float = 0.3):
     speed = fp.speed if fp.speed is not None else (scene.vehicle.max_speed if scene is not None else None)
     if speed is None:
         raise MissionFileError("mission file: no DO_CHANGE_SPEED item; give --scene for the vehicle's max_speed")
-    stop = np.asarray(fp.hold, float) > 0
-    if scene is not None and len(scene.points):
-        d = np.linalg.norm(fp.positions[:, None, :] - np.asarray(scene.points)[None, :, :], axis=2).min(axis=1)
-        stop |= d <= STOP_MATCH
+    stop, linger = item_stops(fp.hold)
     start = np.asarray(fp.start, float)
     wps = []
     if fp.takeoff is not None:
@@ -96,7 +88,7 @@ def flightplan_waypoints(fp, scene=None, acceptance: float = 0.3):
     for i, pos in enumerate(fp.positions):
         acc = fp.acceptance[i] if math.isfinite(fp.acceptance[i]) else default_acc
         wps.append(sitl.Waypoint("waypoint", pos, yaw_deg=float(fp.yaw[i]), stop=bool(stop[i]),
-                                 hold=float(fp.hold[i]) if stop[i] else 0.0, acceptance=float(acc)))
+                                 hold=float(linger[i]), acceptance=float(acc)))
     if fp.land is not None:
         wps.append(sitl.Waypoint("land", fp.land, acceptance=default_acc))
     return start, wps, float(speed)

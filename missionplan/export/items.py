@@ -9,12 +9,21 @@ serialise that list, so they cannot disagree. The layout (see
     DO_CHANGE_SPEED (178)   frame 2, [1 (ground speed), speed, -1, 0], x = y = z = 0
     for each waypoint:
       [gimbal item]         frame 2, before a stop, when the mission sets a pitch
-      NAV_WAYPOINT (16)     frame 3, p1 hold s, p2 acceptance m, p3 0, p4 yaw (compass deg)
+      NAV_WAYPOINT (16)     frame 3, p1 hold s (> 0 at every stop, 0 to fly through), p2 acceptance m,
+                            p3 0, p4 yaw (compass deg)
       [IMAGE_START_CAPTURE] frame 2, after a stop, when the camera triggers
     NAV_LAND (21)           frame 3, at start, z = 0, p4 = yaw of the last waypoint
 
 Altitudes are relative to ``start`` (MAV_FRAME_GLOBAL_RELATIVE_ALT): the
 item's ``z`` is local ``z - start z``. Return-to-launch is never used.
+
+A stop is stated in its item, never left to a reader to guess: PX4 brakes a
+multicopter to a waypoint only when the item's hold exceeds FLT_EPSILON
+(navigator ``mission_base.cpp``, ``brake_for_hold``); with hold 0 it flies
+through, slowing only for the turn. So every inspection stop carries
+``max(hold, STOP_HOLD)`` in param 1 (``hold_time: 0`` means "stop, do not
+linger": 1 ms, below one cycle of PX4's navigator), every pass-through 0, and
+every reader takes stops from param 1 alone (`item_stops`).
 """
 
 from __future__ import annotations
@@ -31,6 +40,8 @@ __all__ = [
     "MavItem",
     "mission_items",
     "home_position",
+    "item_stops",
+    "STOP_HOLD",
     "FRAME_GLOBAL",
     "FRAME_MISSION",
     "FRAME_GLOBAL_RELATIVE_ALT",
@@ -63,6 +74,11 @@ DO_CHANGE_SPEED = 178
 DO_MOUNT_CONTROL = 205
 DO_GIMBAL_MANAGER_PITCHYAW = 1000
 IMAGE_START_CAPTURE = 2000
+
+#: Seconds written in param 1 of a stop whose hold is shorter (``hold_time: 0``).
+STOP_HOLD = 0.001
+#: float32's epsilon: PX4 brakes for a waypoint whose hold exceeds it.
+_FLT_EPSILON = 1.1920929e-07
 
 _SPEED_TYPE_GROUNDSPEED = 1
 _MOUNT_MODE_MAVLINK_TARGETING = 2
@@ -145,6 +161,31 @@ def home_position(mission) -> tuple[float, float, float]:
     return float(lat[0]), float(lon[0]), float(alt[0])
 
 
+def item_stops(param1) -> tuple[np.ndarray, np.ndarray]:
+    """Stops and hover seconds of waypoints from their param 1 (hold) alone.
+
+    A waypoint is a stop when its hold exceeds float32's epsilon, as PX4
+    decides; it lingers its hold, except that holds up to `STOP_HOLD` (what a
+    stop with ``hold_time: 0`` carries, float32-rounded) linger 0 s.
+
+    Parameters
+    ----------
+    param1 : (n,) float
+        NAV_WAYPOINT param 1 (NaN counts as 0).
+
+    Returns
+    -------
+    stop : (n,) bool
+    linger : (n,) float
+        Seconds to hover once stopped (0 at pass-throughs).
+    """
+    p1 = np.asarray(param1, float).reshape(-1)
+    p1 = np.where(np.isfinite(p1), p1, 0.0)
+    stop = p1 > _FLT_EPSILON
+    linger = np.where(stop & (p1 > float(np.float32(STOP_HOLD)) * (1 + 1e-6)), p1, 0.0)
+    return stop, linger
+
+
 def mission_items(mission) -> list[MavItem]:
     """The MAVLink items of ``mission`` (layout in the module docstring).
 
@@ -197,7 +238,7 @@ def mission_items(mission) -> list[MavItem]:
                 items.append(MavItem(DO_GIMBAL_MANAGER_PITCHYAW, FRAME_MISSION,
                                      (pitch[i], 0.0, math.nan, math.nan), _GIMBAL_FLAGS, 0.0, 0.0))
         items.append(MavItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT,
-                             (hold[i] if stop[i] else 0.0, acceptance[i], 0.0, yaw[i]),
+                             (max(hold[i], STOP_HOLD) if stop[i] else 0.0, acceptance[i], 0.0, yaw[i]),
                              lat[i + 1], lon[i + 1], rel[i]))
         if stop[i] and trigger:
             photo += 1

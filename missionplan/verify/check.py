@@ -43,6 +43,7 @@ import numpy as np
 from ..geometry.fclshapes import fcl_convex, fcl_segment
 
 from ..errors import MissionFileError
+from ..export.items import item_stops
 from ..mission.estimate import estimate_flight_time, mission_item_count
 
 __all__ = ["CheckRow", "CheckReport", "check_mission", "read_plan_fence", "leg_clearances", "TOLERANCE", "FENCE_STEP"]
@@ -54,8 +55,6 @@ TOLERANCE = 0.01
 FENCE_STEP = 0.25
 #: Radius of the capsule standing for a leg in fcl, metres (added back to its distances).
 _CAPSULE_RADIUS = 1e-4
-#: Metres within which a waypoint is taken as an inspection-point stop.
-_STOP_MATCH = 0.01
 
 
 @dataclass(frozen=True)
@@ -160,16 +159,12 @@ def _from_flight_plan(fp, scene) -> _Flown:
         verts.append(np.asarray(fp.land, float))
         labels.append("landing")
     poly = np.vstack(verts)
-    # A stop: a hold, or a waypoint at an inspection point of the scene.
-    wp_stop = np.asarray(fp.hold, float) > 0
-    if len(pos) and len(scene.points):
-        d = np.linalg.norm(pos[:, None, :] - np.asarray(scene.points)[None], axis=2).min(axis=1)
-        wp_stop |= d <= _STOP_MATCH
+    wp_stop, linger = item_stops(fp.hold)  # stops from the items alone, never by distance
     head = int(fp.takeoff is not None)
     stops = np.zeros(len(poly), bool)
     hold = np.zeros(len(poly))
     stops[1 + head : 1 + head + len(pos)] = wp_stop
-    hold[1 + head : 1 + head + len(pos)] = np.asarray(fp.hold, float)
+    hold[1 + head : 1 + head + len(pos)] = linger
     return _Flown(start, poly, tuple(labels), stops, hold, pos, len(fp.items), fp.takeoff is not None,
                   None if fp.land is None else np.asarray(fp.land, float), bool(fp.rtl))
 

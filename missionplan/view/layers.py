@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MissionFileError
+from ..export.items import item_stops
 
 __all__ = [
     "HOME_TOLERANCE",
@@ -175,7 +176,10 @@ def _flown(scene, mission) -> _Flown:
         if getattr(mission, "land", None) is not None:
             parts.append(np.asarray(mission.land, float)[None])
         line = np.vstack(parts)
-        point = _match_points(scene.points, pos)
+        # Which waypoints are stops comes from the items alone (a hold in param 1); the scene
+        # point a stop inspects is only named here, by the nearest one within 0.5 m.
+        stop, _ = item_stops(mission.hold)
+        point = np.where(stop, _match_points(scene.points, pos), -1)
     return _Flown(name, start, line, pos, yaw, point)
 
 
