@@ -15,6 +15,7 @@ __all__ = [
     "UnreachableError",
     "SafetyError",
     "LinkError",
+    "MemoryLimitError",
 ]
 
 
@@ -100,3 +101,27 @@ class LinkError(MissionPlanError):
 def _short(value: object, limit: int = 60) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class MemoryLimitError(MissionPlanError):
+    """A step would need more memory than the machine has available (checked before allocating).
+
+    Parameters
+    ----------
+    what
+        The step, in a few words ("the global roadmap's candidate edges").
+    estimate, available
+        Bytes.
+    knob
+        The scene field to lower.
+    """
+
+    exit_code = 1
+
+    def __init__(self, what: str, estimate: float, available: float, knob: str) -> None:
+        self.what = what
+        self.estimate = float(estimate)
+        self.available = float(available)
+        self.knob = knob
+        super().__init__(f"{what} would need about {estimate / 2**30:.1f} GB, more than the "
+                         f"{available / 2**30:.1f} GB available; lower {knob}")

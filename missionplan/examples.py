@@ -21,7 +21,7 @@ import yaml
 
 from .atomic import write_atomic
 
-__all__ = ["bridge", "gas_station", "dump", "PYLON_SIZE", "PYLON_SPACING", "PYLON_X0", "main"]
+__all__ = ["bridge", "pylon_grid", "gas_station", "dump", "PYLON_SIZE", "PYLON_SPACING", "PYLON_X0", "main"]
 
 #: Pylon footprint and height (x, y, z extent), metres.
 PYLON_SIZE = (2.0, 4.0, 12.0)
@@ -64,28 +64,8 @@ def bridge(n_pylons: int = 6, points_per_pylon: int = 30, seed: int = 0) -> dict
     """
     if n_pylons < 1 or points_per_pylon < 1:
         raise ValueError("n_pylons and points_per_pylon must be positive")
-    rng = np.random.default_rng(seed)
-    sx, sy, sz = PYLON_SIZE
-    obstacles, points = [], []
-    for i in range(n_pylons):
-        x0 = PYLON_X0 + PYLON_SPACING * i
-        lo = np.array([x0, 0.0, 0.0])
-        hi = lo + np.array([sx, sy, sz])
-        obstacles.append({"name": f"pylon-{i + 1}", "box": {"min": _floats(lo), "max": _floats(hi)}})
-        sides = rng.permutation(np.arange(points_per_pylon) % 4)
-        offset = rng.uniform(*_BRIDGE_POINT_OFFSET, points_per_pylon)
-        along = rng.uniform(0.0, 1.0, points_per_pylon)
-        z = rng.uniform(*_BRIDGE_POINT_Z, points_per_pylon)
-        for side, d, t, h in zip(sides, offset, along, z):
-            if side == 0:  # west face, x = lo
-                p = (lo[0] - d, lo[1] + t * sy, h)
-            elif side == 1:  # east face
-                p = (hi[0] + d, lo[1] + t * sy, h)
-            elif side == 2:  # south face, y = lo
-                p = (lo[0] + t * sx, lo[1] - d, h)
-            else:  # north face
-                p = (lo[0] + t * sx, hi[1] + d, h)
-            points.append(_floats(p))
+    corners = [(PYLON_X0 + PYLON_SPACING * i, 0.0) for i in range(n_pylons)]
+    obstacles, points = _pylons(corners, points_per_pylon, seed)
     return {
         "missionplan": 1,
         "name": f"bridge-{n_pylons}-pylons",
@@ -103,6 +83,56 @@ def bridge(n_pylons: int = 6, points_per_pylon: int = 30, seed: int = 0) -> dict
             "seed": 0,
         },
     }
+
+
+def _pylons(corners, points_per_pylon: int, seed: int) -> tuple[list, list]:
+    """Box pylons with their south-west corners at ``corners`` (x, y) and points drawn around each."""
+    rng = np.random.default_rng(seed)
+    sx, sy, sz = PYLON_SIZE
+    obstacles, points = [], []
+    for i, (x0, y0) in enumerate(corners):
+        lo = np.array([x0, y0, 0.0])
+        hi = lo + np.array([sx, sy, sz])
+        obstacles.append({"name": f"pylon-{i + 1}", "box": {"min": _floats(lo), "max": _floats(hi)}})
+        sides = rng.permutation(np.arange(points_per_pylon) % 4)
+        offset = rng.uniform(*_BRIDGE_POINT_OFFSET, points_per_pylon)
+        along = rng.uniform(0.0, 1.0, points_per_pylon)
+        z = rng.uniform(*_BRIDGE_POINT_Z, points_per_pylon)
+        for side, d, t, h in zip(sides, offset, along, z):
+            if side == 0:  # west face, x = lo
+                p = (lo[0] - d, lo[1] + t * sy, h)
+            elif side == 1:  # east face
+                p = (hi[0] + d, lo[1] + t * sy, h)
+            elif side == 2:  # south face, y = lo
+                p = (lo[0] + t * sx, lo[1] - d, h)
+            else:  # north face
+                p = (lo[0] + t * sx, hi[1] + d, h)
+            points.append(_floats(p))
+    return obstacles, points
+
+
+def pylon_grid(columns: int, rows: int, points_per_pylon: int = 30, spacing: float = 14.0, seed: int = 0) -> dict:
+    """A field of ``columns x rows`` bridge pylons, ``spacing`` m apart both ways (the scaling benchmark).
+
+    The pylons and their points are those of :func:`bridge`; the planner
+    draws 1000 samples per zone and ``global_intermediate_points`` grows
+    with the field (about 33 per pylon: 16000 for 24 x 20 pylons).
+
+    Examples
+    --------
+    >>> from missionplan.scene import parse_scene
+    >>> s = parse_scene(pylon_grid(3, 2, points_per_pylon=4))
+    >>> len(s.obstacles), s.points.shape
+    (6, (24, 3))
+    """
+    if columns < 1 or rows < 1 or points_per_pylon < 1:
+        raise ValueError("columns, rows and points_per_pylon must be positive")
+    corners = [(PYLON_X0 + spacing * i, spacing * j) for j in range(rows) for i in range(columns)]
+    obstacles, points = _pylons(corners, points_per_pylon, seed)
+    scene = bridge(1, 1)
+    scene.update(name=f"pylon-grid-{columns}x{rows}", obstacles=obstacles, inspection_points=points)
+    scene["planner"] = dict(scene["planner"], global_intermediate_points=int(round(16000 * columns * rows / 480)))
+    return scene
 
 
 def gas_station() -> dict:

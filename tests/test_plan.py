@@ -146,14 +146,15 @@ def test_windowed_refinement_with_limited_searches(monkeypatch):
     on demand; the tour must still visit every point once, stay clear
     (checked with fcl), and be no longer than the plain Algorithm 1.
     """
-    import missionplan.planning.planner as planmod
+    import missionplan.planning.hierarchy as planmod
+    from missionplan.planning.nearpaths import NearClosure
 
     scene = parse_scene(examples.bridge(3, 8))
     plain = plan(parse_scene({**examples.bridge(3, 8), "planner": {**examples.bridge(3, 8).get("planner", {}), "refine": False}}))
     monkeypatch.setattr(planmod, "REFINE_WINDOW", 12)
-    monkeypatch.setattr(planmod, "GLOBAL_SEARCH_RADII", 1.0)
+    monkeypatch.setattr(planmod, "NEAR_RADII", 1.0)
     p = plan(scene)
-    assert p.legs.closure.exact is not None and not p.legs.closure.exact.all()  # the limited mode ran
+    assert isinstance(p.legs.closure, NearClosure) and np.isfinite(p.legs.closure.limit)  # the limited mode ran
     mission = from_plan(p)
     assert_visits_once(mission, scene)
     assert_mission_clear(mission, scene)

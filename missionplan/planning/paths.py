@@ -70,6 +70,10 @@ class Closure:
         self.predecessors[rows] = pred
         self.exact[rows] = True
 
+    def chains(self, pairs) -> list[list[int]]:
+        """Roadmap node chains of the shortest paths between terminal pairs ``(a, b)``."""
+        return [chain(self, int(a), int(b)) for a, b in pairs]
+
 
 def shortest_path_closure(roadmap: Roadmap, terminals=None, *, limit: float = np.inf) -> Closure:
     """Dijkstra from each terminal (default: all of the roadmap's terminals).

@@ -1,0 +1,122 @@
+"""Running the zones' step 2 in parallel: in-process, in local processes, or on a Dask cluster.
+
+Zones are independent until the global tour: each zone's
+:func:`~missionplan.planning.hierarchy.plan_zone` is a pure function of
+the scene, the zone and its own seed, so any process may run it and the
+plan is byte-identical whichever ran it (on one kind of machine: another
+CPU or BLAS could round differently). :func:`zone_runner` returns the map
+the planner calls.
+
+* ``workers=1``: in this process.
+* ``workers=N``: ``N`` local processes (``multiprocessing``, forked where
+  the platform allows it, so the scene is not copied); the workers ignore
+  Ctrl-C and are terminated when the parent is interrupted.
+* ``scheduler="tcp://host:8786"``: the zones run on an existing Dask
+  distributed cluster (``pip install 'missionplan[dask]'``); the scene is
+  scattered to every worker once. The workers need missionplan installed.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from typing import Callable
+
+__all__ = ["zone_runner", "default_workers", "PARALLEL_FROM"]
+
+#: With the default worker count, scenes of fewer points are planned in-process:
+#: starting processes would cost more than they save.
+PARALLEL_FROM = 1000
+
+Progress = Callable[[int, int], None]
+
+_SCENE = None  # the scene of this worker process (set once by _init_worker)
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def zone_runner(workers: int | None = 1, scheduler: str | None = None, progress: Progress | None = None,
+                n_points: int = 0):
+    """A map ``run(fn, scene, zones, seeds, solver) -> [fn(scene, zone, seed, solver), ...]`` in zone order.
+
+    ``workers=None`` means :func:`default_workers`, in-process below
+    :data:`PARALLEL_FROM` points. ``progress(done, total)`` after each zone.
+    """
+    tick = progress or (lambda done, total: None)
+    if scheduler is not None:
+        return lambda fn, scene, zones, seeds, solver: _dask_map(scheduler, fn, scene, zones, seeds, solver, tick)
+    if workers is None:
+        workers = default_workers() if n_points >= PARALLEL_FROM else 1
+    if workers <= 1:
+        return lambda fn, scene, zones, seeds, solver: _serial_map(fn, scene, zones, seeds, solver, tick)
+    return lambda fn, scene, zones, seeds, solver: _process_map(workers, fn, scene, zones, seeds, solver, tick)
+
+
+def _serial_map(fn, scene, zones, seeds, solver, tick):
+    out = []
+    for zone, seed in zip(zones, seeds):
+        out.append(fn(scene, zone, seed, solver))
+        tick(len(out), len(zones))
+    return out
+
+
+def _init_worker(scene) -> None:
+    global _SCENE
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and terminates us
+    _SCENE = scene
+
+
+def _call(job):
+    k, fn, zone, seed, solver = job
+    return k, fn(_SCENE, zone, seed, solver)
+
+
+def _process_map(workers, fn, scene, zones, seeds, solver, tick):
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    ctx = multiprocessing.get_context(method)
+    out: list = [None] * len(zones)
+    jobs = [(k, fn, zone, seed, solver) for k, (zone, seed) in enumerate(zip(zones, seeds))]
+    pool = ctx.Pool(min(workers, max(1, len(zones))), initializer=_init_worker, initargs=(scene,))
+    try:
+        for done, (k, result) in enumerate(pool.imap_unordered(_call, jobs), start=1):
+            out[k] = result
+            tick(done, len(zones))
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+    return out
+
+
+def _dask_map(address, fn, scene, zones, seeds, solver, tick):
+    try:
+        from distributed import Client, as_completed  # optional extra missionplan[dask]
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        from ..errors import MissionPlanError
+
+        raise MissionPlanError(f"--scheduler {address}: needs dask distributed (pip install 'missionplan[dask]')") from exc
+    client = Client(address)
+    futures = []
+    try:
+        shared = client.scatter(scene, broadcast=True)
+        futures = [client.submit(fn, shared, zone, seed, solver, pure=False) for zone, seed in zip(zones, seeds)]
+        index = {f.key: k for k, f in enumerate(futures)}
+        out: list = [None] * len(zones)
+        for done, fut in enumerate(as_completed(futures), start=1):
+            out[index[fut.key]] = fut.result()
+            tick(done, len(zones))
+        return out
+    except BaseException:
+        client.cancel(futures)
+        raise
+    finally:
+        client.close()

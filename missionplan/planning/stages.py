@@ -1,0 +1,112 @@
+"""What the hierarchical and the flat planner share: the clock, connected roadmaps, smoothed legs."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+from ..errors import UnreachableError
+from .legs import Legs
+from .paths import chain, polyline_length, shortest_path_closure, smooth_chains
+from .roadmap import build_roadmap, sample_free_points
+from .zones import region_padding
+
+__all__ = ["Clock", "connected_roadmap", "smoothed_legs", "scene_region", "DENSIFY_ROUNDS"]
+
+log = logging.getLogger("missionplan")
+
+#: How many times a disconnected roadmap gets more samples before giving up.
+DENSIFY_ROUNDS = 3
+
+
+class Clock:
+    """Seconds per planning phase (``graph``, ``paths``, ``tsp``, more on demand)."""
+
+    def __init__(self) -> None:
+        self.t = {"graph": 0.0, "paths": 0.0, "tsp": 0.0}
+
+    def add(self, phase: str, since: float) -> float:
+        now = time.perf_counter()
+        self.t[phase] = self.t.get(phase, 0.0) + now - since
+        return now
+
+    def merge(self, other: dict) -> None:
+        for k, v in other.items():
+            self.t[k] = self.t.get(k, 0.0) + v
+
+
+def scene_region(scene) -> tuple[np.ndarray, np.ndarray]:
+    """Box around every obstacle, point and the depot, padded; the global roadmap samples there."""
+    parts = [scene.points, scene.depot[None], scene.start[None]]
+    parts += [o.polytope.vertices for o in scene.obstacles]
+    allp = np.vstack(parts)
+    pad = max(region_padding(scene), 0.25 * scene.planner.global_edge_radius)
+    lower = allp.min(axis=0) - pad
+    upper = allp.max(axis=0) + pad
+    if scene.ground is not None:
+        lower[2] = max(lower[2], scene.ground + scene.vehicle.clearance)
+    upper[2] = max(upper[2], lower[2] + pad)
+    return lower, upper
+
+
+def connected_roadmap(scene, label, terminals, names, lower, upper, n, radius, rng, clock, *, anchor=None,
+                      fixed_samples=None, long_samples=None, long_radius=None,
+                      knob="planner.intermediate_points", obstacles=None):
+    """Sample, connect, and densify until every terminal is connected (bounded).
+
+    Nodes are the terminals, ``n`` fresh samples in the box (more on each
+    densification), ``fixed_samples`` and ``long_samples``; pairs among the
+    terminals and ``long_samples`` may reach ``long_radius``. ``obstacles``
+    (default all of the scene's) are the ones the roadmap can meet.
+    """
+    obstacles = scene.obstacle_set if obstacles is None else obstacles
+    clearance = scene.vehicle.clearance
+    t = time.perf_counter()
+    fixed = np.zeros((0, 3)) if fixed_samples is None else fixed_samples
+    longs = np.zeros((0, 3)) if long_samples is None else long_samples
+    drawn = sample_free_points(rng, lower, upper, n, obstacles, clearance)
+    for round_ in range(DENSIFY_ROUNDS + 1):
+        samples = np.vstack([drawn, fixed, longs])
+        long_nodes = None
+        if long_radius is not None:
+            first_long = len(terminals) + len(drawn) + len(fixed)
+            long_nodes = np.r_[np.arange(len(terminals)), first_long + np.arange(len(longs))]
+        rm = build_roadmap(label, terminals, samples, radius, obstacles, clearance,
+                           long_radius=long_radius, long_nodes=long_nodes)
+        comp = rm.terminal_components()
+        main = comp[anchor] if anchor is not None else np.bincount(comp).argmax()
+        bad = np.flatnonzero(comp != main)
+        if not len(bad):
+            clock.add("graph", t)
+            return rm
+        if round_ < DENSIFY_ROUNDS:
+            log.info("%s: %d terminals unconnected, densifying", label, len(bad))
+            more = max(n, 200) * (2**round_)
+            drawn = np.vstack([drawn, sample_free_points(rng, lower, upper, more, obstacles, clearance)])
+    clock.add("graph", t)
+    raise UnreachableError([names[i] for i in bad], knob, f"roadmap {label!r} after {DENSIFY_ROUNDS} densifications")
+
+
+def smoothed_legs(scene, rm, clock, subset=None, closure=None, obstacles=None) -> Legs:
+    """Shortest roadmap paths between all pairs of ``subset`` terminals, each smoothed.
+
+    Indices in the returned :class:`Legs` are positions in ``subset``
+    (default: all terminals).
+    """
+    t = time.perf_counter()
+    closure = closure or shortest_path_closure(rm)
+    sub = np.arange(rm.n_terminals) if subset is None else np.asarray(subset)
+    n = len(sub)
+    pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
+    chains = [rm.nodes[chain(closure, int(sub[a]), int(sub[b]))] for a, b in pairs]
+    obstacles = scene.obstacle_set if obstacles is None else obstacles
+    smooth = smooth_chains(chains, obstacles, scene.vehicle.clearance)
+    length = np.zeros((n, n))
+    polylines = {}
+    for (a, b), pl in zip(pairs, smooth):
+        polylines[(a, b)] = pl
+        length[a, b] = length[b, a] = polyline_length(pl)
+    clock.add("paths", t)
+    return Legs(length=length, polylines=polylines)
