@@ -20,7 +20,9 @@ from scipy.spatial import QhullError
 
 from . import _scene_parse as P
 from .geometry import polytope as poly
+from ._scene_mesh import check_mesh_clearance, mesh_obstacle
 from .errors import SceneError
+from .geometry.mesh import MeshSource
 from .geometry.polytope import ObstacleSet, Polytope
 
 __all__ = [
@@ -128,11 +130,19 @@ class Obstacle:
 
     ``name`` is the user's, or ``obstacle-<index>`` (0-based, as listed) when
     the scene gives none; names are unique within a scene.
+
+    A mesh obstacle (form ``mesh``) becomes one Obstacle per convex part,
+    named ``<name>#<k>``, each with the mesh's zone and ``mesh`` set: the
+    :class:`~missionplan.geometry.mesh.MeshSource` holding the original
+    triangles (``vertices (n, 3)``, ``faces (m, 3)``, ``watertight``), one
+    object shared by all parts of that mesh (:attr:`Scene.meshes` lists
+    each once). ``mesh`` is ``None`` for box, vertices and halfspaces.
     """
 
     name: str
     polytope: Polytope
     zone: str | None = None
+    mesh: MeshSource | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,6 +169,9 @@ class Scene:
     camera, geofence : optional sections, ``None`` when absent.
     source : str
         Where the scene came from (a path, or ``"<mapping>"``), for messages.
+    mesh_fields : tuple of MeshField
+        Each mesh obstacle as given: its triangles, its decomposition
+        (parts, enlargement, time, cached or not) and ``concavity``.
     """
 
     name: str
@@ -174,6 +187,7 @@ class Scene:
     camera: Camera | None = None
     geofence: Geofence | None = None
     source: str = "<mapping>"
+    mesh_fields: tuple = ()
     _prepared: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -182,6 +196,11 @@ class Scene:
         if "set" not in self._prepared:
             self._prepared["set"] = ObstacleSet.of([o.polytope for o in self.obstacles])
         return self._prepared["set"]
+
+    @property
+    def meshes(self) -> tuple:
+        """The :class:`~missionplan.geometry.mesh.MeshSource` of each mesh obstacle, once each, in scene order."""
+        return tuple(f.source for f in self.mesh_fields)
 
     @property
     def takeoff_height(self) -> float:
@@ -204,13 +223,15 @@ def takeoff_height(start: np.ndarray, ground: float | None, clearance: float) ->
     return max(base, clearance)
 
 
-def load_scene(path) -> Scene:
+def load_scene(path, *, mesh_cache: bool = True) -> Scene:
     """Read and validate a scene YAML file; see :func:`parse_scene`.
 
     Parameters
     ----------
     path : str or os.PathLike
         The scene file. Its stem is the scene's name when the file gives none.
+    mesh_cache : bool
+        Use the decomposition cache of mesh obstacles (``build --no-cache``: False).
 
     Raises
     ------
@@ -219,7 +240,7 @@ def load_scene(path) -> Scene:
         (with line and column), has a duplicate key, or breaks a rule of the
         format (the field path names the field, obstacle or point).
     """
-    return parse_scene(P.read_yaml(path), source=str(path))
+    return parse_scene(P.read_yaml(path), source=str(path), mesh_cache=mesh_cache)
 
 
 _TOP_KEYS = (
@@ -237,7 +258,7 @@ _TOP_KEYS = (
 )
 
 
-def parse_scene(mapping, *, source: str = "<mapping>") -> Scene:
+def parse_scene(mapping, *, source: str = "<mapping>", mesh_cache: bool = True) -> Scene:
     """Validate a scene mapping against every rule of the format.
 
     Parameters
@@ -246,7 +267,10 @@ def parse_scene(mapping, *, source: str = "<mapping>") -> Scene:
         The scene as YAML reads it (see ``docs/scene-format.md``).
     source : str
         Where it came from, kept in :attr:`Scene.source`; a path's stem is the
-        default name (``"scene"`` otherwise).
+        default name (``"scene"`` otherwise), and mesh files are found
+        relative to its folder.
+    mesh_cache : bool
+        Use the decomposition cache of mesh obstacles.
 
     Returns
     -------
@@ -292,12 +316,16 @@ def parse_scene(mapping, *, source: str = "<mapping>") -> Scene:
     start = P.coordinate(P.require(top, "start", ""), "start")
     ground = P.number(top["ground"], "ground") if top.get("ground") is not None else None
     points, yaw, point_names = _points(raw_points)
-    obstacles = _obstacles(raw_obstacles)
+    obstacles, mesh_fields = _obstacles(raw_obstacles, source, mesh_cache)
 
     obstacle_set = ObstacleSet.of([o.polytope for o in obstacles])
     _check_ground(start, points, ground, vehicle.clearance)
-    _check_clearance(obstacles, obstacle_set, start, points, vehicle.clearance)
-    _check_takeoff(obstacles, obstacle_set, start, ground, vehicle.clearance)
+    top = start + np.array([0.0, 0.0, takeoff_height(start, ground, vehicle.clearance)])
+    check_mesh_clearance(mesh_fields, start, top, points, vehicle.clearance)
+    convex = [o for o in obstacles if o.mesh is None]
+    convex_set = obstacle_set if len(convex) == len(obstacles) else ObstacleSet.of([o.polytope for o in convex])
+    _check_clearance(convex, convex_set, start, points, vehicle.clearance)
+    _check_takeoff(convex, convex_set, start, ground, vehicle.clearance)
     if geofence is not None and geofence.max_altitude is not None:
         _check_ceiling(start, points, ground, vehicle.clearance, geofence.max_altitude)
 
@@ -317,6 +345,7 @@ def parse_scene(mapping, *, source: str = "<mapping>") -> Scene:
         camera=camera,
         geofence=geofence,
         source=source,
+        mesh_fields=tuple(mesh_fields),
     )
     scene._prepared["set"] = obstacle_set
     return scene
@@ -433,11 +462,12 @@ def _points(raw_points: list) -> tuple[np.ndarray, np.ndarray, list]:
     return np.array(positions, float).reshape(-1, 3), np.array(yaws, float), names
 
 
-_FORMS = ("box", "vertices", "halfspaces")
+_FORMS = ("box", "vertices", "halfspaces", "mesh")
 
 
-def _obstacles(raw_obstacles: list) -> list[Obstacle]:
+def _obstacles(raw_obstacles: list, source: str, mesh_cache: bool) -> tuple[list[Obstacle], list]:
     out: list[Obstacle] = []
+    meshes: list = []
     seen: dict[str, int] = {}
     for i, raw in enumerate(raw_obstacles):
         path = f"obstacles[{i}]"
@@ -459,12 +489,23 @@ def _obstacles(raw_obstacles: list) -> list[Obstacle]:
         P.check_keys(o, ("name", "zone") + _FORMS, path)
         forms = [k for k in _FORMS if k in o]
         if len(forms) != 1:
-            raise SceneError(path, "needs exactly one of box, vertices, halfspaces", forms)
+            raise SceneError(path, "needs exactly one of box, vertices, halfspaces, mesh", forms)
         form = forms[0]
         zone = P.string(o["zone"], f"{path}.zone") if o.get("zone") is not None else None
+        if form == "mesh":
+            f = mesh_obstacle(o["mesh"], name, f"{path}.mesh", source=source, cache=mesh_cache)
+            meshes.append(f)
+            out.extend(Obstacle(name=f"{name}#{k}", polytope=q, zone=zone, mesh=f.source)
+                       for k, q in enumerate(f.decomposition.parts))
+            continue
         polytope = _polytope(form, o[form], f"{path}.{form}")
         out.append(Obstacle(name=name, polytope=polytope, zone=zone))
-    return out
+    names = [o.name for o in out]
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise SceneError("obstacles", f"obstacle name {dup!r} is given twice (a mesh's convex parts are named "
+                                      "<name>#<k>)")
+    return out, meshes
 
 
 def _polytope(form: str, raw, path: str) -> Polytope:
