@@ -23,6 +23,10 @@ import os as _os
 # it before anything imports pymavlink.
 _os.environ.setdefault("MAVLINK20", "1")
 
+from sitl import _cache  # noqa: E402
+
+_cache.sync()
+
 from sitl.flight import Flight as Flight
 from sitl.flight import Waypoint as Waypoint
 from sitl.flight import fly as fly

@@ -27,17 +27,22 @@ import math
 import numpy as np
 from numba import njit
 
+from sitl import px4
+
 # parameter indices (sitl.params.FIELD_INDEX; checked by the tests)
 MASS, GRAV, ARM, IX, IY, IZ, JP, B, D, OMAX, OIDLE = range(11)
 VMAX, AMAX, ABRAKE, TILT, RATE, YAWRATE, KPOS, KVEL, KATT, KRATE = range(11, 21)
-STOPV, STOPW, STOPYAW, LANDDEPTH, DT = range(21, 26)
+STOPV, STOPW, STOPYAW, LANDDEPTH, DT, PX4TRAJ = range(21, 27)
 
 # integer controller state
-I_STEP, I_CUR, I_MODE, I_LANDED, I_DONE, I_HOLD0, I_CONTACT = range(7)
-NI = 7
+I_STEP, I_CUR, I_MODE, I_LANDED, I_DONE, I_HOLD0, I_CONTACT, I_RSEG, I_LANDPH = range(9)
+NI = 9
 # float controller state
 F_YAWREF, F_GROUND, F_SPEED, F_U1, F_OM, F_HOVER, F_LANDZ = 0, 1, 2, 3, 4, 8, 11  # F_OM: 4 values, F_HOVER: 3
-NF = 12
+# PX4 reference (sitl.px4): position (3), segment start (3), direction (3), length, time into the
+# segment, entry and exit speed, the 7 phase durations
+F_RPOS, F_RSTART, F_RDIR, F_RLEN, F_RTAU, F_RVIN, F_RVEND, F_RPH = 12, 15, 18, 21, 22, 23, 24, 25
+NF = 32
 
 GOTO, HOLD, HOVER, LANDED = 1, 2, 3, 4
 TAKEOFF, WAYPOINT, LAND = 0, 1, 2
@@ -119,31 +124,32 @@ def rk4(x, om1, om2, om3, om4, P, h, k1, k2, k3, k4, tmp):
 
 
 @njit(cache=True)
-def control(x, rx, ry, rz, yaw_ref, togo, vmax, P, omr):
-    """The three nested loops: position -> velocity -> attitude -> rate -> rotors.
-
-    Returns the four rotor speeds (rad/s) and the collective thrust u1 (N).
-    """
-    m = P[MASS]
-    g = P[GRAV]
-    # position loop: a speed-limited velocity command towards the reference
+def carrot(x, rx, ry, rz, togo, vmax, P):
+    """The paper model's position loop: a speed-limited velocity command towards the reference."""
     ex = rx - x[0]
     ey = ry - x[1]
     ez = rz - x[2]
     dist = math.sqrt(ex * ex + ey * ey + ez * ez)
     togo_total = dist + togo
     vmag = min(vmax, P[KPOS] * togo_total, math.sqrt(2.0 * P[ABRAKE] * togo_total))
-    vcx = 0.0
-    vcy = 0.0
-    vcz = 0.0
-    if dist > 1e-12:
-        vcx = ex / dist * vmag
-        vcy = ey / dist * vmag
-        vcz = ez / dist * vmag
+    if dist <= 1e-12:
+        return 0.0, 0.0, 0.0
+    return ex / dist * vmag, ey / dist * vmag, ez / dist * vmag
+
+
+@njit(cache=True)
+def control(x, vcx, vcy, vcz, afx, afy, afz, yaw_ref, P, omr):
+    """The inner loops: velocity -> attitude -> rate -> rotors, for velocity command ``vc``.
+
+    ``af`` is an acceleration feedforward (m/s^2; zero for the paper model).
+    Returns the four rotor speeds (rad/s) and the collective thrust u1 (N).
+    """
+    m = P[MASS]
+    g = P[GRAV]
     # velocity loop: acceleration command, limited
-    ax = P[KVEL] * (vcx - x[3])
-    ay = P[KVEL] * (vcy - x[4])
-    az = P[KVEL] * (vcz - x[5])
+    ax = afx + P[KVEL] * (vcx - x[3])
+    ay = afy + P[KVEL] * (vcy - x[4])
+    az = afz + P[KVEL] * (vcz - x[5])
     amax = P[AMAX]
     ah = math.sqrt(ax * ax + ay * ay)
     if ah > amax:
@@ -239,7 +245,7 @@ def togo_after(wpos, wstop, wkind):
 
 
 @njit(cache=True)
-def activate(i, wyaw, wkind, x, fst):
+def activate(i, wyaw, wkind, x, fst, ist):
     """Make waypoint ``i`` the reference: take its yaw when it has one.
 
     A landing first flies level (at the altitude it is activated at) to
@@ -250,16 +256,83 @@ def activate(i, wyaw, wkind, x, fst):
             fst[F_YAWREF] = wyaw[i]
         if wkind[i] == LAND:
             fst[F_LANDZ] = x[2]
+            ist[I_LANDPH] = 0
 
 
 @njit(cache=True)
-def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, nsteps, rec_every, rec, reach, stop_when_done):
+def reset_reference(x, fst, ist):
+    """The PX4 reference starts again at rest at the vehicle's position (new mission, take-off)."""
+    for j in range(3):
+        fst[F_RPOS + j] = x[j]
+        fst[F_RSTART + j] = x[j]
+    fst[F_RVEND] = 0.0
+    ist[I_RSEG] = -1
+
+
+@njit(cache=True)
+def reference(ist, fst, P, wpos, wkind, wvx, i, zg, h):
+    """Advance the PX4 reference one period towards waypoint ``i``: (p, v, a) and whether it arrived.
+
+    A segment is planned (:func:`sitl.px4.plan`) when its target changes; a
+    landing is two segments: level to above the touchdown point, then down
+    at ``land_speed``.
+    """
+    tx = wpos[i, 0]
+    ty = wpos[i, 1]
+    tz = wpos[i, 2]
+    key = 2 * i
+    if wkind[i] == LAND:
+        tz = max(fst[F_LANDZ], zg) if ist[I_LANDPH] == 0 else zg - P[LANDDEPTH]
+        key += ist[I_LANDPH]
+    j = P[px4.JERK]
+    if ist[I_RSEG] != key:
+        dx = tx - fst[F_RPOS]
+        dy = ty - fst[F_RPOS + 1]
+        dz = tz - fst[F_RPOS + 2]
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        vmax, amax = px4.segment_limits(dx, dy, dz, fst[F_SPEED], P)
+        if wkind[i] == TAKEOFF:
+            vmax = min(vmax, P[px4.TKOSPEED])
+        if wkind[i] == LAND and ist[I_LANDPH] == 1:
+            vmax = min(vmax, P[px4.LANDSPEED])
+        for k in range(3):
+            fst[F_RSTART + k] = fst[F_RPOS + k]
+        fst[F_RDIR] = dx / length if length > 1e-12 else 0.0
+        fst[F_RDIR + 1] = dy / length if length > 1e-12 else 0.0
+        fst[F_RDIR + 2] = dz / length if length > 1e-12 else 0.0
+        fst[F_RLEN] = length
+        fst[F_RTAU] = 0.0
+        fst[F_RVIN] = fst[F_RVEND]
+        vout = wvx[i] if wkind[i] != LAND else 0.0
+        fst[F_RVEND] = px4.plan(fst[F_RVIN], length, vout, vmax, amax, j, fst[F_RPH : F_RPH + 7])
+        ist[I_RSEG] = key
+    fst[F_RTAU] += h
+    phases = fst[F_RPH : F_RPH + 7]
+    done = fst[F_RTAU] >= px4.duration(phases) - 1e-9
+    if done:
+        s = fst[F_RLEN]
+        v = fst[F_RVEND]
+        a = 0.0
+    else:
+        s, v, a = px4.evaluate(phases, fst[F_RVIN], j, fst[F_RTAU])
+        s = min(s, fst[F_RLEN])
+    for k in range(3):
+        fst[F_RPOS + k] = fst[F_RSTART + k] + fst[F_RDIR + k] * s
+    d = fst[F_RDIR : F_RDIR + 3]
+    return fst[F_RPOS], fst[F_RPOS + 1], fst[F_RPOS + 2], d[0] * v, d[1] * v, d[2] * v, d[0] * a, d[1] * a, d[2] * a, done
+
+
+@njit(cache=True)
+def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, wvx, nsteps, rec_every, rec, reach,
+            stop_when_done):
     """Run up to ``nsteps`` control periods; returns (records written, reach events written).
 
     Stops early when the mission is done and ``stop_when_done``; otherwise
     the vehicle idles on the ground after landing, or hovers at the last
     waypoint of a mission without landing. ``rec`` receives a row every
     ``rec_every`` periods (0: none); ``reach`` receives (waypoint index, t).
+    With ``P[PX4TRAJ]`` the position reference is the jerk-limited trajectory
+    of :func:`reference` (``wvx``: exit speeds, :func:`sitl.px4.exit_speeds`).
     """
     n = wpos.shape[0]
     h = P[DT]
@@ -272,6 +345,7 @@ def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, nsteps
     nreach = 0
     zg = fst[F_GROUND]
     stop_yaw = P[STOPYAW] * math.pi / 180.0
+    traj = P[PX4TRAJ] != 0.0
     for _ in range(nsteps):
         if stop_when_done and ist[I_DONE] != 0:
             break
@@ -286,11 +360,24 @@ def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, nsteps
             om1 = om2 = om3 = om4 = P[OIDLE]
             u1 = 4.0 * P[B] * P[OIDLE] * P[OIDLE]
         else:
+            rdone = False
+            vcx = vcy = vcz = afx = afy = afz = 0.0
             if mode == HOVER:
                 rx = fst[F_HOVER]
                 ry = fst[F_HOVER + 1]
                 rz = fst[F_HOVER + 2]
                 togo = 0.0
+                if traj:
+                    vcx = P[KPOS] * (rx - x[0])
+                    vcy = P[KPOS] * (ry - x[1])
+                    vcz = P[KPOS] * (rz - x[2])
+            elif traj:
+                rx, ry, rz, rvx, rvy, rvz, afx, afy, afz, rdone = reference(ist, fst, P, wpos, wkind, wvx, i, zg, h)
+                vcx = rvx + P[KPOS] * (rx - x[0])
+                vcy = rvy + P[KPOS] * (ry - x[1])
+                vcz = rvz + P[KPOS] * (rz - x[2])
+                if rdone and wkind[i] == LAND and ist[I_LANDPH] == 0:
+                    ist[I_LANDPH] = 1
             else:
                 rx = wpos[i, 0]
                 ry = wpos[i, 1]
@@ -303,7 +390,8 @@ def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, nsteps
                     else:
                         rz = max(fst[F_LANDZ], zg)
                 togo = wtogo[i] if mode == GOTO else 0.0
-            om1, om2, om3, om4, u1 = control(x, rx, ry, rz, fst[F_YAWREF], togo, fst[F_SPEED], P, omr)
+                vcx, vcy, vcz = carrot(x, rx, ry, rz, togo, fst[F_SPEED], P)
+            om1, om2, om3, om4, u1 = control(x, vcx, vcy, vcz, afx, afy, afz, fst[F_YAWREF], P, omr)
         fst[F_OM] = om1
         fst[F_OM + 1] = om2
         fst[F_OM + 2] = om3
@@ -335,6 +423,11 @@ def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, nsteps
                     reach[nreach, 0] = i
                     reach[nreach, 1] = t
                     nreach += 1
+            elif traj and wstop[i] == 0:
+                arrived = rdone
+            elif traj:  # PX4: horizontal radius, NAV_MC_ALT_RAD, MIS_YAW_ERR, once the trajectory is at rest
+                arrived = (rdone and math.sqrt(dx * dx + dy * dy) < wacc[i] and abs(dz) < P[px4.ALTRAD]
+                           and abs(wrap_pi(fst[F_YAWREF] - x[8])) < stop_yaw)
             elif dist < wacc[i]:
                 if wstop[i] == 0:
                     arrived = True
@@ -361,7 +454,7 @@ def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, nsteps
                     fst[F_HOVER + 2] = wpos[n - 1, 2]
                 else:
                     ist[I_MODE] = GOTO
-                    activate(i, wyaw, wkind, x, fst)
+                    activate(i, wyaw, wkind, x, fst, ist)
         if rec_every > 0 and step % rec_every == 0 and nrec < rec.shape[0]:
             rec[nrec, 0] = t
             for j in range(9):
@@ -371,62 +464,3 @@ def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, nsteps
         if stop_when_done and ist[I_DONE] != 0:
             break
     return nrec, nreach
-
-
-@njit(cache=True)
-def leg_times(P, pts, offsets, speed, acc, stop_at_end, max_factor):
-    """Simulated time of each polyline leg, from rest at its first point.
-
-    ``pts`` (N, 3) stacks the legs; leg k is ``pts[offsets[k]:offsets[k+1]]``.
-    NaN where a leg does not finish within ``max_factor * L / speed + 60`` s.
-    """
-    nl = offsets.shape[0] - 1
-    out = np.empty(nl)
-    vmax = min(speed, P[VMAX])
-    for k in range(nl):
-        a = offsets[k]
-        e = offsets[k + 1]
-        m = e - a - 1
-        if m <= 0:
-            out[k] = 0.0
-            continue
-        wpos = pts[a + 1 : e].copy()
-        length = 0.0
-        for j in range(a, e - 1):
-            dx = pts[j + 1, 0] - pts[j, 0]
-            dy = pts[j + 1, 1] - pts[j, 1]
-            dz = pts[j + 1, 2] - pts[j, 2]
-            length += math.sqrt(dx * dx + dy * dy + dz * dz)
-        wyaw = np.full(m, np.nan)
-        wstop = np.zeros(m, np.int64)
-        if stop_at_end:
-            wstop[m - 1] = 1
-        whold = np.zeros(m)
-        wacc = np.full(m, acc)
-        wkind = np.full(m, WAYPOINT, np.int64)
-        wtogo = togo_after(wpos, wstop, wkind)
-        if not stop_at_end:
-            wtogo[m - 1] = 0.0
-        x = np.zeros(12)
-        x[0] = pts[a, 0]
-        x[1] = pts[a, 1]
-        x[2] = pts[a, 2]
-        ist = np.zeros(NI, np.int64)
-        ist[I_CUR] = 0
-        ist[I_MODE] = GOTO
-        fst = np.zeros(NF)
-        fst[F_GROUND] = -1e300
-        fst[F_SPEED] = vmax
-        oh = math.sqrt(P[MASS] * P[GRAV] / (4.0 * P[B]))
-        for j in range(4):
-            fst[F_OM + j] = oh
-        fst[F_U1] = P[MASS] * P[GRAV]
-        nsteps = int((max_factor * length / vmax + 60.0) / P[DT])
-        rec = np.empty((0, NREC))
-        reach = np.empty((m + 1, 2))
-        _, nreach = advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, nsteps, 0, rec, reach, True)
-        if ist[I_DONE] != 0 and nreach > 0:
-            out[k] = reach[nreach - 1, 1]
-        else:
-            out[k] = np.nan
-    return out

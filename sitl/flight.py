@@ -30,6 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sitl import _kernel as K
+from sitl import _legs
+from sitl import px4 as _px4
 from sitl.params import QuadrotorParams
 
 __all__ = ["Waypoint", "Flight", "fly", "leg_times"]
@@ -154,7 +156,7 @@ class Flight:
         self._fst[K.F_SPEED] = self.speed
         self._fst[K.F_OM : K.F_OM + 4] = params.omega_idle
         self._fst[K.F_U1] = 4 * params.b * params.omega_idle**2
-        self._wps, self._w = _arrays(waypoints)
+        self._wps, self._w = self._with_exit_speeds(*_arrays(waypoints))
         if yaw_deg is None:
             yaw_deg = next((w.yaw_deg for w in self._wps if math.isfinite(w.yaw_deg)), 0.0)
         self._x[8] = math.radians(90.0 - float(yaw_deg))
@@ -164,6 +166,15 @@ class Flight:
             self._records.append(self._row()[None, :])
 
     # -- mission ---------------------------------------------------------------
+    def _with_exit_speeds(self, wps, w):
+        """Append the PX4 reference's exit speed at each waypoint (zeros for the paper model)."""
+        wpos, _, wstop, _, wacc, wkind, _ = w
+        if self.params.px4_trajectory and len(wps):
+            wvx = _px4.exit_speeds(wpos, wstop, wkind, wacc, self.speed, self._P, K.LAND, self.start)
+        else:
+            wvx = np.zeros(len(wps))
+        return wps, (*w, wvx)
+
     def _start_mission(self, current: int) -> None:
         n = len(self._wps)
         if not 0 <= current <= n:
@@ -181,7 +192,8 @@ class Flight:
             return
         self._ist[K.I_MODE] = K.GOTO
         self._ist[K.I_LANDED] = 0
-        K.activate(current, self._w[1], self._w[5], self._x, self._fst)
+        K.reset_reference(self._x, self._fst, self._ist)
+        K.activate(current, self._w[1], self._w[5], self._x, self._fst, self._ist)
 
     def replace_waypoints(self, waypoints, current: int = 0) -> None:
         """Upload a new mission while flying (or on the ground) and make ``current`` active.
@@ -189,7 +201,7 @@ class Flight:
         The vehicle's state is kept; :attr:`reached` keeps its history (its
         indices refer to the mission current at that time).
         """
-        self._wps, self._w = _arrays(waypoints)
+        self._wps, self._w = self._with_exit_speeds(*_arrays(waypoints))
         self._start_mission(int(current))
 
     def set_speed(self, speed: float) -> None:
@@ -198,6 +210,7 @@ class Flight:
             raise ValueError(f"speed: must be a positive number of m/s (got {speed!r})")
         self.speed = float(min(speed, self.params.max_speed))
         self._fst[K.F_SPEED] = self.speed
+        self._wps, self._w = self._with_exit_speeds(self._wps, self._w[:7])
 
     # -- stepping --------------------------------------------------------------
     def step(self, n: int = 1, *, stop_when_done: bool = False) -> int:
@@ -214,11 +227,11 @@ class Flight:
         rec = np.empty((n // every + 1 if every else 0, K.NREC))
         reach = np.empty((min(n, len(self._wps)) + 1, 2))
         before = int(self._ist[K.I_STEP])
-        wpos, wyaw, wstop, whold, wacc, wkind, wtogo = self._w
+        wpos, wyaw, wstop, whold, wacc, wkind, wtogo, wvx = self._w
         if len(self._wps) == 0:
             wpos = np.zeros((1, 3))  # never read: the vehicle is idle or hovering
         nrec, nreach = K.advance(self._x, self._ist, self._fst, self._P, wpos, wyaw, wstop, whold, wacc, wkind,
-                                 wtogo, n, every, rec, reach, stop_when_done)
+                                 wtogo, wvx, n, every, rec, reach, stop_when_done)
         if nrec:
             self._records.append(rec[:nrec].copy())
         self._reached.extend((int(reach[j, 0]), float(reach[j, 1])) for j in range(nreach))
@@ -398,5 +411,5 @@ def leg_times(params: QuadrotorParams, legs, speed: float, stop_at_end: bool = T
     offsets = np.zeros(len(arrs) + 1, np.int64)
     offsets[1:] = np.cumsum([len(a) for a in arrs])
     pts = np.vstack(arrs)
-    return K.leg_times(params.packed(), pts, offsets, float(speed), float(acceptance), bool(stop_at_end),
+    return _legs.leg_times(params.packed(), pts, offsets, float(speed), float(acceptance), bool(stop_at_end),
                        float(max_factor))

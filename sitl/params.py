@@ -3,10 +3,10 @@
 The paper (Section 2.1, and Section 2.2 on its "rather large drone platform
 with high inertia and with maximum speed bounded to a rather low value of
 1.1 m/s") gives the model's structure but none of its numbers; it refers to
-its reference [9] for them. The defaults below are therefore a consistent
-set for a 5 kg, 15-inch-propeller "+" quadrotor, each value derived from a
-stated assumption (see the ``Notes`` of :class:`QuadrotorParams` and
-``docs/sitl.md``). Override any of them from YAML with
+its reference [9] for them. The airframe below is therefore a documented real
+quadrotor (the Holybro X500 as PX4 models it), and the loop gains and limits
+are calibrated so that a stop costs what the paper's figures imply (about
+1.06 s); see the ``Notes`` of :class:`QuadrotorParams` and ``docs/sitl.md``. Override any of them from YAML with
 :meth:`QuadrotorParams.from_yaml` or in code with :meth:`QuadrotorParams.replace`.
 """
 
@@ -19,7 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["QuadrotorParams", "ParamsError"]
+__all__ = ["QuadrotorParams", "ParamsError", "MODELS"]
+
+#: the named models of :meth:`QuadrotorParams.preset`
+MODELS = ("paper", "px4")
 
 
 class ParamsError(ValueError):
@@ -38,91 +41,82 @@ class ParamsError(ValueError):
 
 @dataclass(frozen=True)
 class QuadrotorParams:
-    """The quadrotor of eqs. 1-3 and its three nested control loops.
+    """The quadrotor of eqs. 1-3, its three nested control loops and its reference.
 
     SI units throughout (kg, m, s, rad/s, N); angles in the names ending in
-    ``_deg`` are degrees.
+    ``_deg`` are degrees. ``QuadrotorParams()`` is the calibrated paper model;
+    :meth:`preset` ``("px4")`` the same airframe flying PX4's jerk-limited
+    auto-mode trajectory. Every value and its source: ``docs/sitl.md``.
 
     Notes
     -----
-    Physical values (a 5 kg, 0.9 m motor-to-motor "+" quadrotor with 15 x 5
-    inch propellers, thrust-to-weight ratio 2):
+    Airframe: the Holybro X500 as PX4 models it for simulation (PX4-Autopilot
+    ``Tools/simulation/gz/models/x500_base/model.sdf`` and ``x500/model.sdf``):
+    ``mass`` 2.0 kg, ``Ix = Iy`` 0.02167 and ``Iz`` 0.04 kg m^2, rotor hubs at
+    (+-0.174, +-0.174) m so ``arm`` = 0.246 m, ``Jp`` 2.65e-5 kg m^2 (rotor link
+    izz), ``b`` 8.54858e-6 N s^2 (``motorConstant``), ``d`` = 0.016 m x b
+    (``momentConstant``), ``omega_max`` 1000 rad/s (``maxRotVelocity``). The
+    X500 is an X frame; eq. 2 is the paper's "+" mixer with the same arm.
 
-    * ``mass`` 5.0 kg: "large" platform (frame, 4 motors, a 6S battery, a
-      camera gimbal).
-    * ``arm`` 0.45 m: a_r, centre of mass to rotor hub (0.9 m diagonal frame
-      class, needed to swing 15-inch propellers).
-    * ``Ix = Iy`` 0.16, ``Iz`` 0.30 kg m^2: point-mass estimate, four 0.35 kg
-      motor+arm masses at 0.45 m (2 * 0.35 * 0.45^2 = 0.142 about x and y,
-      twice that about z) plus 0.02 kg m^2 for the central body.
-    * ``Jp`` 4.5e-4 kg m^2: one propeller (30 g, 0.38 m: m L^2 / 12 = 3.6e-4)
-      plus the motor bell.
-    * ``b`` 6.5e-5 N s^2: b = C_T rho D^4 / (4 pi^2), static C_T = 0.10,
-      rho = 1.225 kg/m^3, D = 0.381 m. Hover at 434 rad/s (4150 rpm).
-    * ``d`` 1.8e-6 N m s^2: d = C_Q rho D^5 / (4 pi^2), C_Q = C_P / (2 pi)
-      with C_P = 0.045.
-    * ``omega_max`` 620 rad/s: thrust-to-weight 2 (sqrt(2) x hover speed).
-    * ``omega_idle`` 60 rad/s: ESC idle (~10 % of full speed), the rotor
-      speed on the ground and the floor of the mixer while flying.
+    Loops of the paper model (calibrated: ~1.05 s per stop on 4.5 m legs at
+    1.1 m/s with the heading held, the paper's figures give 1.06 s):
+    ``k_pos`` 2.0, ``k_vel`` 5.0, ``k_att`` 12, ``k_rate`` 30 1/s,
+    ``max_accel`` 3.0 m/s^2 (PX4's default MPC_ACC_HOR), ``brake_accel``
+    2.0 m/s^2 (2/3 of it: the velocity loop's lag must not overshoot stops),
+    ``max_yaw_rate_deg`` 45 (PX4's MPC_YAWRAUTO_MAX).
 
-    Control values:
-
-    * ``max_speed`` 1.1 m/s: the paper's speed bound; the commanded mission
-      speed is clipped to it.
-    * ``max_accel`` 1.5 m/s^2, ``brake_accel`` 1.0 m/s^2: a high-inertia
-      platform manoeuvres gently (1.5 m/s^2 needs 8.7 deg of tilt); braking
-      plans with two thirds of the limit so that the velocity loop's lag
-      does not overshoot stops.
-    * ``max_tilt_deg`` 20: attitude command limit (never reached at
-      ``max_accel``; it bounds transients).
-    * ``max_rate_deg`` 90 deg/s roll and pitch, ``max_yaw_rate_deg``
-      30 deg/s: PX4-like conservative limits for a large airframe.
-    * Gains ``k_pos`` 1.2, ``k_vel`` 3.0, ``k_att`` 9.0, ``k_rate`` 25.0
-      (1/s): each loop about 3x slower than the one inside it; the rate loop
-      at 25 1/s with a 100 Hz control period keeps k dt = 0.25. With these a
-      stop costs about 1.4 s more than flying its leg at cruise speed.
-    * ``stop_speed`` 0.05 m/s, ``stop_rate`` 0.05 rad/s,
-      ``stop_yaw_deg`` 5: an inspection point is "reached" when inside its
-      acceptance radius, slower than both thresholds and within 5 deg of its
-      yaw. The paper's 1e-6 is an idealisation: with exponential settling at
-      ~1 1/s it would add ~14 s per stop for no physical benefit.
-    * ``land_depth`` 0.2 m: the landing reference lies this far below the
-      start so that the vehicle touches down at ~0.24 m/s instead of
-      approaching the ground asymptotically.
-    * ``dt`` 0.01 s: fixed control period; each period is one RK4 step with
-      rotor speeds held (zero-order hold, ideal ESCs).
+    ``px4_trajectory`` 0 flies the paper's speed-limited carrot; 1 replaces the
+    position reference by the jerk-limited trajectory of :mod:`sitl.px4` with
+    the PX4 limits ``acc_hor`` .. ``land_speed`` (PX4 parameter names in
+    ``docs/sitl.md``).
     """
 
-    mass: float = 5.0
+    mass: float = 2.0
     gravity: float = 9.81
-    arm: float = 0.45
-    Ix: float = 0.16
-    Iy: float = 0.16
-    Iz: float = 0.30
-    Jp: float = 4.5e-4
-    b: float = 6.5e-5
-    d: float = 1.8e-6
-    omega_max: float = 620.0
-    omega_idle: float = 60.0
+    arm: float = 0.2461
+    Ix: float = 0.02167
+    Iy: float = 0.02167
+    Iz: float = 0.04
+    Jp: float = 2.65e-5
+    b: float = 8.54858e-6
+    d: float = 1.3677728e-7
+    omega_max: float = 1000.0
+    omega_idle: float = 100.0
     max_speed: float = 1.1
-    max_accel: float = 1.5
-    brake_accel: float = 1.0
+    max_accel: float = 3.0
+    brake_accel: float = 2.0
     max_tilt_deg: float = 20.0
     max_rate_deg: float = 90.0
-    max_yaw_rate_deg: float = 30.0
-    k_pos: float = 1.2
-    k_vel: float = 3.0
-    k_att: float = 9.0
-    k_rate: float = 25.0
+    max_yaw_rate_deg: float = 45.0
+    k_pos: float = 2.0
+    k_vel: float = 5.0
+    k_att: float = 12.0
+    k_rate: float = 30.0
     stop_speed: float = 0.05
     stop_rate: float = 0.05
     stop_yaw_deg: float = 5.0
     land_depth: float = 0.2
     dt: float = 0.01
+    px4_trajectory: float = 0.0
+    acc_hor: float = 3.0
+    jerk: float = 4.0
+    acc_up: float = 4.0
+    acc_down: float = 3.0
+    z_speed_up: float = 3.0
+    z_speed_down: float = 1.5
+    traj_p: float = 0.5
+    alt_radius: float = 0.8
+    takeoff_speed: float = 1.5
+    land_speed: float = 0.7
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "px4_trajectory":
+                if value not in (0, 1, False, True):
+                    raise ParamsError(f.name, f"must be 0 (paper carrot) or 1 (PX4 trajectory) (got {value!r})")
+                object.__setattr__(self, f.name, float(value))
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParamsError(f.name, f"must be a number (got {value!r})")
             if not math.isfinite(value) or value <= 0:
@@ -143,6 +137,23 @@ class QuadrotorParams:
             if key not in known:
                 raise ParamsError(str(key), f"unknown parameter (known: {', '.join(sorted(known))})")
         return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def preset(cls, name: str) -> "QuadrotorParams":
+        """The parameters of a named model: ``"paper"`` (the defaults) or ``"px4"``.
+
+        ``px4``: the same airframe, PX4's jerk-limited auto-mode trajectory as
+        position reference and PX4's default position and velocity gains
+        (MPC_XY_P 0.95, MPC_XY_VEL_P_ACC 1.8 1/s), tilt limit (MPC_TILTMAX_AIR
+        45 deg), rate limit (MC_ROLLRATE_MAX 220 deg/s) and heading acceptance
+        (MIS_YAW_ERR 12 deg).
+        """
+        if name == "paper":
+            return cls()
+        if name == "px4":
+            return cls(px4_trajectory=1.0, k_pos=0.95, k_vel=1.8, max_accel=10.0, max_tilt_deg=45.0,
+                       max_rate_deg=220.0, stop_yaw_deg=12.0)
+        raise ParamsError("model", f"must be one of {', '.join(MODELS)} (got {name!r})")
 
     @classmethod
     def from_mapping(cls, mapping) -> "QuadrotorParams":

@@ -8,6 +8,7 @@ import pytest
 import sitl
 from sitl import _kernel as K
 from sitl.model import derivatives, rotor_inputs
+from sitl import px4
 from sitl.params import FIELD_INDEX
 
 P = sitl.QuadrotorParams()
@@ -20,8 +21,12 @@ def test_kernel_indices_match_fields():
              "max_accel": K.AMAX, "brake_accel": K.ABRAKE, "max_tilt_deg": K.TILT, "max_rate_deg": K.RATE,
              "max_yaw_rate_deg": K.YAWRATE, "k_pos": K.KPOS, "k_vel": K.KVEL, "k_att": K.KATT,
              "k_rate": K.KRATE, "stop_speed": K.STOPV, "stop_rate": K.STOPW, "stop_yaw_deg": K.STOPYAW,
-             "land_depth": K.LANDDEPTH, "dt": K.DT}
+             "land_depth": K.LANDDEPTH, "dt": K.DT, "px4_trajectory": K.PX4TRAJ,
+             "acc_hor": px4.ACCHOR, "jerk": px4.JERK, "acc_up": px4.ACCUP, "acc_down": px4.ACCDOWN,
+             "z_speed_up": px4.ZVUP, "z_speed_down": px4.ZVDOWN, "traj_p": px4.TRAJP,
+             "alt_radius": px4.ALTRAD, "takeoff_speed": px4.TKOSPEED, "land_speed": px4.LANDSPEED}
     assert names == FIELD_INDEX
+    assert px4.VMAX == K.VMAX
 
 
 def test_hover_thrust_equals_weight():
@@ -84,9 +89,9 @@ def test_tilted_thrust_accelerates_along_body_x():
 def test_params_yaml_override_and_unknown_key(tmp_path):
     """YAML overrides values; an unknown key is refused naming it."""
     f = tmp_path / "m.yaml"
-    f.write_text("mass: 6.0\nk_pos: 0.5\n")
+    f.write_text("mass: 2.5\nk_pos: 0.5\n")
     p = sitl.QuadrotorParams.from_yaml(f)
-    assert p.mass == 6.0 and p.k_pos == 0.5 and p.arm == P.arm
+    assert p.mass == 2.5 and p.k_pos == 0.5 and p.arm == P.arm
     f.write_text("mas: 6.0\n")
     with pytest.raises(sitl.ParamsError, match="mas: unknown parameter"):
         sitl.QuadrotorParams.from_yaml(f)
