@@ -64,6 +64,7 @@ class Vehicle:
 
     ``max_flight_time`` (s per battery, reserve included) and ``max_items``
     (autopilot mission size limit) are optional; ``None`` means unlimited.
+    ``autopilot`` (``"px4"`` or ``"ardupilot"``) picks the MAVLink item layout.
     """
 
     max_speed: float = 1.1
@@ -72,6 +73,7 @@ class Vehicle:
     hold_time: float = 0.0
     max_flight_time: float | None = None
     max_items: int | None = None
+    autopilot: str = "px4"
 
 
 @dataclass(frozen=True)
@@ -358,7 +360,8 @@ def parse_scene(mapping, *, source: str = "<mapping>", mesh_cache: bool = True) 
 
 def _vehicle(raw) -> Vehicle:
     v = P.mapping(raw, "vehicle", optional=True)
-    P.check_keys(v, ("max_speed", "clearance", "acceptance_radius", "hold_time", "max_flight_time", "max_items"), "vehicle")
+    P.check_keys(v, ("max_speed", "clearance", "acceptance_radius", "hold_time", "max_flight_time", "max_items",
+                     "autopilot"), "vehicle")
     kw: dict = {}
     for key in ("max_speed", "clearance", "acceptance_radius"):
         if key in v:
@@ -369,6 +372,8 @@ def _vehicle(raw) -> Vehicle:
         kw["hold_time"] = P.number(v["hold_time"], "vehicle.hold_time", nonnegative=True)
     if v.get("max_items") is not None:
         kw["max_items"] = P.integer(v["max_items"], "vehicle.max_items", minimum=4)
+    if "autopilot" in v:
+        kw["autopilot"] = P.choice(v["autopilot"], "vehicle.autopilot", ("px4", "ardupilot"))
     return Vehicle(**kw)
 
 

@@ -20,13 +20,21 @@ class Method(str, Enum):
     flat = "flat"
 
 
-FORMATS = {".plan": "plan", ".waypoints": "waypoints"}
+FORMATS = {".plan": "plan", ".waypoints": "waypoints", ".kmz": "kmz"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Dialect:
+    """Who flies the file: the MAVLink autopilot (``.plan`` / ``.waypoints``) or the DJI aircraft (``.kmz``)."""
+
+    autopilot: str = "px4"
+    dji_drone: str = "M3E"
 
 
 def check_output(path: Path) -> None:
     """Refuse an output path up front, before any planning."""
     if path.suffix.lower() not in FORMATS:
-        raise ExportError(f"output {str(path)!r}: unknown format {path.suffix or '(no suffix)'!r}; use .plan or .waypoints")
+        raise ExportError(f"output {str(path)!r}: unknown format {path.suffix or '(no suffix)'!r}; use .plan, .waypoints or .kmz")
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise ExportError(f"output {str(path)!r}: folder {str(folder)!r} does not exist")
@@ -36,11 +44,24 @@ def check_output(path: Path) -> None:
         raise ExportError(f"output {str(path)!r}: not writable")
 
 
-def write_mission(mission, path: Path, scene=None) -> int:
-    """Write ``mission`` in the format of ``path``'s suffix; returns the item count."""
-    from ..export import mission_items, write_qgc_plan, write_qgc_wpl
+def write_mission(mission, path: Path, scene=None, dialect: Dialect | None = None) -> int:
+    """Write ``mission`` in the format of ``path``'s suffix; returns the item (KMZ: waypoint) count."""
+    from ..export import write_qgc_plan, write_qgc_wpl
+    from ..export.dialects import dialect_items
 
-    if FORMATS[path.suffix.lower()] == "plan":
+    dialect = dialect or Dialect()
+    kind = FORMATS[path.suffix.lower()]
+    if kind == "kmz":
+        from ..export.dji_wpml import write_dji_kmz
+
+        _, figures = write_dji_kmz(mission, path, drone=dialect.dji_drone, scene=scene)
+        if figures["closer_than_min_spacing"]:
+            stderr.print(f"warning: {path.name}: {figures['closer_than_min_spacing']} pairs of adjacent waypoints "
+                         f"are closer than 0.5 m (smallest {figures['min_spacing']} m); older DJI waypoint "
+                         "missions refused that, WPML documents no minimum (untested on an aircraft)", markup=False)
+        return int(figures["waypoints"])
+    autopilot = dialect.autopilot
+    if kind == "plan":
         fence = None
         if scene is not None and scene.geofence is not None:
             try:
@@ -49,10 +70,10 @@ def write_mission(mission, path: Path, scene=None) -> int:
                 mission_fence = None
             if mission_fence is not None:
                 fence = mission_fence(mission, scene)
-        write_qgc_plan(mission, path, fence=fence)
+        write_qgc_plan(mission, path, fence=fence, firmware=autopilot)
     else:
-        write_qgc_wpl(mission, path)
-    return len(mission_items(mission))
+        write_qgc_wpl(mission, path, autopilot=autopilot)
+    return len(dialect_items(mission, autopilot))
 
 
 def sortie_paths(output: Path, n: int) -> list[Path]:
@@ -60,7 +81,7 @@ def sortie_paths(output: Path, n: int) -> list[Path]:
     return [output.with_name(f"{output.stem}-{i}{output.suffix}") for i in range(1, n + 1)]
 
 
-def write_sorties(missions, output: Path, scene) -> list:
+def write_sorties(missions, output: Path, scene, dialect: Dialect | None = None) -> list:
     """Write each sortie's mission to ``OUT-i``: all or none.
 
     Every target is checked first; each file is written to a temporary name
@@ -75,7 +96,7 @@ def write_sorties(missions, output: Path, scene) -> list:
     try:
         for m, t in zip(missions, targets):
             tmp = t.with_name(f".{t.stem}.{os.getpid()}.tmp{t.suffix}")
-            done.append((tmp, t, write_mission(m, tmp, scene)))
+            done.append((tmp, t, write_mission(m, tmp, scene, dialect)))
         for tmp, t, _ in done:
             os.replace(tmp, t)
     except BaseException:
@@ -159,6 +180,8 @@ def build(
     no_refine: Annotated[bool, typer.Option("--no-refine", help="Skip the global re-ordering pass (the paper's plain Algorithm 1).", rich_help_panel="Planner")] = False,
     view: Annotated[Optional[Path], typer.Option("--view", help="Also write a 3-D view: .html (interactive) or .png.", rich_help_panel="Output")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON object on stdout.", rich_help_panel="Output")] = False,
+    autopilot: Annotated[Optional[str], typer.Option("--autopilot", help="MAVLink dialect of .plan / .waypoints: px4 or ardupilot (default: the scene's vehicle.autopilot, else px4).", rich_help_panel="Output")] = None,
+    dji_drone: Annotated[str, typer.Option("--dji-drone", help="Aircraft of a .kmz: M30, M30T, M3E, M3T, M350 or M300.", rich_help_panel="Output")] = "M3E",
 ) -> None:
     """Plan the inspection tour of SCENE and write it as a mission.
 
@@ -171,6 +194,12 @@ def build(
     from ..scene import load_scene
 
     with fail_cleanly():
+        from ..export.dialects import check_autopilot
+        from ..export.dji_limits import dji_drone as check_drone
+
+        if autopilot is not None:
+            check_autopilot(autopilot)
+        check_drone(dji_drone)
         if output is not None:
             check_output(output)
         if view is not None:
@@ -191,9 +220,10 @@ def build(
         p = plan(sc, method="flat" if flat else "hierarchical", observer=show)
         mission = from_plan(p)
         outputs = []
-        from ..export import mission_items
+        from ..export.dialects import dialect_items
 
-        n_items = len(mission_items(mission)) if mission.origin is not None else 0
+        dialect = Dialect(autopilot or sc.vehicle.autopilot, dji_drone.upper())
+        n_items = len(dialect_items(mission, dialect.autopilot)) if mission.origin is not None else 0
         sorties, choice = plan_sorties(p, sc)
         sortie_rows = None
         if sorties is not None:
@@ -202,12 +232,12 @@ def build(
             sortie_rows = [{"points": int(len(s.order)), "length": round(s.length, 1), "time": round(s.time, 1),
                             "items": int(s.items), "reason": s.reason} for s in sorties]
             if output is not None:
-                written = write_sorties(missions, output, sc)
+                written = write_sorties(missions, output, sc, dialect)
                 for row, (path, _) in zip(sortie_rows, written):
                     row["file"] = str(path)
                 outputs.extend(path for path, _ in written)
         elif output is not None:
-            n_items = write_mission(mission, output, sc)
+            n_items = write_mission(mission, output, sc, dialect)
             outputs.append(output)
         if view is not None:
             from ..view import write_view

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from ..atomic import write_atomic
 from ..errors import ExportError, MissionFileError
-from .items import MavItem, home_position, mission_items
+from .dialects import dialect_items
+from .items import MavItem, home_position
 
 __all__ = ["qgc_plan_dict", "qgc_plan_text", "write_qgc_plan", "read_qgc_plan", "parse_qgc_plan"]
 
@@ -80,7 +81,8 @@ def qgc_plan_dict(mission, *, firmware: str = "px4", fence: dict | None = None) 
     mission : Mission
         Needs ``origin``.
     firmware : {"px4", "ardupilot"}
-        Sets ``firmwareType`` (12 or 3). The items are the same.
+        Sets ``firmwareType`` (12 or 3) and the item layout
+        (`~missionplan.export.dialects.dialect_items`).
     fence : dict, optional
         ``{"polygon": [[lat, lon], ...], "inclusion": True}`` (WGS84 degrees)
         becomes one QGC fence polygon. ``max_altitude`` is accepted but the
@@ -99,7 +101,7 @@ def qgc_plan_dict(mission, *, firmware: str = "px4", fence: dict | None = None) 
     """
     if firmware not in _FIRMWARE:
         raise ExportError(f"firmware: must be one of {sorted(_FIRMWARE)} (got {firmware!r})")
-    items = mission_items(mission)
+    items = dialect_items(mission, firmware)
     home = home_position(mission)
     speed = float(mission.speed)
     return {

@@ -18,7 +18,8 @@ from pathlib import Path
 
 from ..atomic import write_atomic
 from ..errors import MissionFileError
-from .items import FRAME_GLOBAL, NAV_WAYPOINT, MavItem, home_position, mission_items
+from .dialects import dialect_items
+from .items import FRAME_GLOBAL, NAV_WAYPOINT, MavItem, home_position
 
 __all__ = ["qgc_wpl_lines", "write_qgc_wpl", "read_qgc_wpl", "parse_qgc_wpl"]
 
@@ -44,15 +45,17 @@ def _line(seq: int, current: int, item: MavItem) -> str:
     return "\t".join(fields)
 
 
-def qgc_wpl_lines(mission):
+def qgc_wpl_lines(mission, autopilot: str = "px4"):
     """Yield the lines (without line ends) of ``mission`` as a QGC WPL 110 file.
+
+    ``autopilot`` ("px4" or "ardupilot") picks the item layout.
 
     Raises
     ------
     ExportError
         The mission has no ``origin``.
     """
-    items = mission_items(mission)
+    items = dialect_items(mission, autopilot)
     lat, lon, alt = home_position(mission)
     yield HEADER
     yield _line(0, 1, MavItem(NAV_WAYPOINT, FRAME_GLOBAL, (0.0, 0.0, 0.0, 0.0), lat, lon, alt))
@@ -60,7 +63,7 @@ def qgc_wpl_lines(mission):
         yield _line(k, 0, item)
 
 
-def write_qgc_wpl(mission, path) -> Path:
+def write_qgc_wpl(mission, path, autopilot: str = "px4") -> Path:
     """Write ``mission`` as a QGC WPL 110 file, atomically (LF line ends, final newline).
 
     Raises
@@ -68,7 +71,7 @@ def write_qgc_wpl(mission, path) -> Path:
     ExportError
         No ``origin``, or the path cannot be written.
     """
-    return write_atomic(path, "".join(line + "\n" for line in qgc_wpl_lines(mission)))
+    return write_atomic(path, "".join(line + "\n" for line in qgc_wpl_lines(mission, autopilot)))
 
 
 def parse_qgc_wpl(text: str, where: str = "waypoints") -> tuple[tuple[float, float, float], list[MavItem]]:
