@@ -193,11 +193,11 @@ def test_sortie_files_are_all_or_none(tmp_path, battery, monkeypatch):
     real = b.write_mission
     calls = []
 
-    def flaky(m, path, sc=None):
+    def flaky(m, path, sc=None, dialect=None):
         calls.append(path)
         if len(calls) == 2:
             raise ExportError(f"output {str(path)!r}: cannot write (disk full)")
-        return real(m, path, sc)
+        return real(m, path, sc, dialect)
 
     monkeypatch.setattr(b, "write_mission", flaky)
     with pytest.raises(ExportError):
