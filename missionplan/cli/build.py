@@ -187,11 +187,14 @@ def build(
 
     Prints a report: zones, roadmap size, tour length beside a lower bound,
     estimated flight time, waypoint count and time per planning phase.
+    Every leg is certified clear by an independent check (python-fcl)
+    before anything is written; a leg too near an obstacle is exit 1.
     """
     from ..mission import from_plan
     from ..planning.planner import plan
     from ..report import plan_report
     from ..scene import load_scene
+    from ..verify.certify import certify_mission
 
     with fail_cleanly():
         from ..export.dialects import check_autopilot
@@ -229,6 +232,8 @@ def build(
         if sorties is not None:
             missions = [from_plan(dataclasses.replace(p, path=s.path, path_point=s.path_point, order=s.order))
                         for s in sorties]
+            for i, m in enumerate(missions, start=1):  # every sortie certified before any is written
+                certify_mission(m, sc, what=f"sortie {i}")
             sortie_rows = [{"points": int(len(s.order)), "length": round(s.length, 1), "time": round(s.time, 1),
                             "items": int(s.items), "reason": s.reason} for s in sorties]
             if output is not None:
@@ -236,7 +241,9 @@ def build(
                 for row, (path, _) in zip(sortie_rows, written):
                     row["file"] = str(path)
                 outputs.extend(path for path, _ in written)
-        elif output is not None:
+        else:
+            certify_mission(mission, sc)
+        if sorties is None and output is not None:
             n_items = write_mission(mission, output, sc, dialect)
             outputs.append(output)
         if view is not None:

@@ -245,21 +245,42 @@ def tighten(
         if still >= 2:
             break
     lines = np.split(flat, np.cumsum(sizes)[:-1])
-    # Drop vertices that became collinear with their neighbours.
-    kept = [_drop_collinear(p, f) for p, f in zip(lines, fixed)]
+    # Drop repeated vertices and vertices that became collinear with their neighbours.
+    kept = [_drop_collinear(p, f, obstacles, clearance) for p, f in zip(lines, fixed)]
     out = [p[k] for p, k in zip(lines, kept)]
     return (out, kept) if return_kept else out
 
 
-def _drop_collinear(p: np.ndarray, fixed: np.ndarray, tol: float = 1e-6) -> np.ndarray:
-    keep = np.ones(len(p), bool)
-    if len(p) < 3:
+def _drop_collinear(p: np.ndarray, fixed: np.ndarray, obstacles: ObstacleSet, clearance: float,
+                    tol: float = 1e-6) -> np.ndarray:
+    """Indices of the vertices of ``p`` to keep: the ends, fixed ones, and real corners.
+
+    A free vertex within ``tol`` of the vertex before it is a repeat and goes
+    first; then a free vertex whose detour (``|ab| + |bc| - |ac|``, measured
+    between the vertices left) is at most ``tol`` goes. The detour is never
+    measured between two copies of one vertex: two copies of a corner both
+    have zero detour, and dropping both would cut the corner (D1). Every
+    segment that now spans dropped vertices is tested for clearance; where
+    one is not clear its dropped vertices come back (the original segments
+    were clear), so this step never makes a leg unsafe.
+    """
+    n = len(p)
+    keep = np.ones(n, bool)
+    if n < 3:
         return np.flatnonzero(keep)
-    a = p[:-2]
-    b = p[1:-1]
-    c = p[2:]
-    detour = np.linalg.norm(b - a, axis=1) + np.linalg.norm(c - b, axis=1) - np.linalg.norm(c - a, axis=1)
-    keep[1:-1] = (detour > tol) | fixed[1:-1]
-    # Removing a vertex between two removed ones is still safe: the segment
-    # joining kept neighbours lies on the same straight line.
+    free = ~np.asarray(fixed, bool)
+    free[0] = free[-1] = False
+    step = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    keep[1:] &= ~(free[1:] & (step <= tol))  # a repeat of the vertex before it
+    idx = np.flatnonzero(keep)
+    if len(idx) >= 3:
+        a, b, c = p[idx[:-2]], p[idx[1:-1]], p[idx[2:]]
+        detour = np.linalg.norm(b - a, axis=1) + np.linalg.norm(c - b, axis=1) - np.linalg.norm(c - a, axis=1)
+        keep[idx[1:-1]] = (detour > tol) | ~free[idx[1:-1]]
+    idx = np.flatnonzero(keep)
+    spans = np.flatnonzero(np.diff(idx) > 1)
+    if len(spans):
+        ok = segments_clearance_ok(obstacles, p[idx[spans]], p[idx[spans + 1]], clearance)
+        for s in spans[~ok].tolist():
+            keep[idx[s]: idx[s + 1] + 1] = True
     return np.flatnonzero(keep)
