@@ -13,7 +13,10 @@ __all__ = ["PlanReport", "plan_report", "mission_flight_time"]
 class PlanReport:
     """Numbers of one build; ``summary()`` for people, ``as_dict()`` for tools.
 
-    Lengths in metres, times in seconds. ``sorties`` (one dict per sortie:
+    Lengths in metres, times in seconds. ``lower_bound`` is proven (no
+    mission through these points is shorter; ``bound_method`` says how) and
+    ``ratio`` is ``tour_length / lower_bound``; ``euclidean_tour`` is LKH's
+    straight-line tour, a good obstacle-free tour but not a bound. ``sorties`` (one dict per sortie:
     ``points``, ``length``, ``time``, ``items``, ``reason``, ``file``) and
     ``sortie_choice`` (``method`` "split" or "vrp", both totals, the saving
     in percent, the limit the tour exceeds) are set only when the tour was
@@ -29,6 +32,8 @@ class PlanReport:
     tour_length: float
     lower_bound: float
     ratio: float
+    bound_method: str
+    euclidean_tour: float
     flight_time_estimate: float
     waypoints: int
     mission_items: int
@@ -51,7 +56,8 @@ class PlanReport:
             f"zones          {len(self.zones)}: " + ", ".join(f"{z['label']} ({z['points']} pts)" for z in self.zones[:12])
             + (" ..." if len(self.zones) > 12 else ""),
             f"roadmaps       {self.roadmap_nodes} nodes, {self.roadmap_edges} edges",
-            f"tour length    {self.tour_length:.1f} m  (lower bound {self.lower_bound:.1f} m, ratio {self.ratio:.3f})",
+            f"tour length    {self.tour_length:.1f} m  (lower bound {self.lower_bound:.1f} m, ratio {self.ratio:.3f};"
+            f" straight-line tour {self.euclidean_tour:.1f} m)",
             f"flight time    {self.flight_time_estimate:.0f} s estimated (max_speed, braking at stops, holds, climb, landing)",
             f"waypoints      {self.waypoints} ({self.mission_items} mission items)",
             "planning       "
@@ -97,6 +103,8 @@ def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie
         tour_length=round(float(plan.length), 3),
         lower_bound=round(float(plan.lower_bound), 3),
         ratio=round(float(plan.ratio), 4),
+        bound_method=plan.bound_method,
+        euclidean_tour=round(float(plan.euclidean_tour), 3),
         flight_time_estimate=round(float(estimate), 1),
         waypoints=len(mission),
         mission_items=int(n_items),

@@ -39,7 +39,7 @@ def _run(method, bridge_scene, tmp_path, rebuild):
     ratio = rep["tour_length"] / rep["lower_bound"]
     print(f"{method}: length/lower_bound = {ratio:.4f}")
     assert ratio <= MAX_RATIO, f"{method}: length/lower_bound = {ratio:.4f} > {MAX_RATIO}"
-    assert ratio >= 0.99, f"{method}: ratio {ratio:.4f} below the bound"
+    assert ratio >= 1.0, f"{method}: ratio {ratio:.4f} below the proven bound"
     fp = load_flight_plan(out, bridge_scene.origin)
     # every point visited: the read-back positions hit each point within quantisation
     pos = np.asarray(fp.positions)

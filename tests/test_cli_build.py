@@ -38,9 +38,9 @@ def test_json_report_has_the_keys(tmp_path, extra):
     r = _build(TINY, "--json", *extra)
     assert r.exit_code == 0, r.output + r.stderr
     rep = json.loads(r.stdout)
-    for key in ("tour_length", "lower_bound", "zones", "timings"):
+    for key in ("tour_length", "lower_bound", "euclidean_tour", "bound_method", "zones", "timings"):
         assert key in rep
-    assert rep["tour_length"] >= 0.99 * rep["lower_bound"] > 0
+    assert rep["tour_length"] >= rep["lower_bound"] > 0
     assert {"graph", "paths", "tsp", "total"} <= set(rep["timings"])
 
 

@@ -62,8 +62,9 @@ def test_plan_visits_each_point_once_from_depot_and_stays_clear(name, method):
 @pytest.mark.parametrize("name", ["tiny", "bridge2"])
 def test_length_not_below_lower_bound(name, method):
     p = _plan(name, method)
-    # lower_bound is an LKH tour (not proven optimal): allow 1 % below it.
-    assert p.length >= p.lower_bound * 0.99, (p.length, p.lower_bound)
+    # lower_bound is proven (Held-Karp): no slack; the straight-line tour is not below it either.
+    assert p.length >= p.lower_bound > 0, (p.length, p.lower_bound)
+    assert p.euclidean_tour >= p.lower_bound, (p.euclidean_tour, p.lower_bound)
     assert p.ratio == pytest.approx(p.length / p.lower_bound)
 
 

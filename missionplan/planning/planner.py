@@ -27,6 +27,7 @@ from typing import Callable
 
 import numpy as np
 
+from .bound import held_karp_bound
 from .cost import global_weights
 from .hierarchy import (NEAR_RADII, REFINE_WINDOW, global_stage, ring_path, visiting_order, zone_stage)
 from .legs import LegPlanner, Legs, RoadmapView
@@ -65,17 +66,25 @@ class Plan:
     length : float
         Metres along ``path`` plus the take-off climb and the landing.
     lower_bound : float
-        Length of the obstacle-free Euclidean tour through depot and points
-        (LKH on straight-line distances), plus climb and landing: no mission
-        through these points is shorter (up to LKH's own optimality gap).
+        A proven lower bound on every mission through these points: Held
+        and Karp's 1-tree bound on the straight-line tour through depot and
+        points (:func:`missionplan.planning.bound.held_karp_bound`), plus
+        climb and landing.
+    euclidean_tour : float
+        The LKH tour on straight-line distances through depot and points,
+        plus climb and landing: a good obstacle-free tour, not a bound (the
+        planned tour may come out shorter when LKH misses the optimum).
+    bound_method : str
+        How ``lower_bound`` was computed ("held-karp", "held-karp (optimal)",
+        "two nearest neighbours", "exact").
     legs : LegPlanner
         Plans a clear leg between any two of the depot and the points (the
         sortie splitter's return and re-entry legs use it).
     timings : dict
         Seconds per phase: ``graph`` (sampling, collision checks, graph),
         ``paths`` (shortest paths and smoothing), ``tsp`` (LKH), ``bound``
-        (the Euclidean tour: the lower bound, and the refinement's warm
-        start), ``total`` (all of it, wall clock).
+        (the Euclidean tour, the refinement's warm start, and the Held-Karp
+        bound), ``total`` (all of it, wall clock).
     """
 
     scene: object
@@ -89,10 +98,12 @@ class Plan:
     lower_bound: float
     timings: dict = field(default_factory=dict)
     legs: object = field(default=None, repr=False)
+    euclidean_tour: float = float("nan")
+    bound_method: str = ""
 
     @property
     def ratio(self) -> float:
-        """``length / lower_bound``."""
+        """``length / lower_bound`` (at least 1: the bound is proven)."""
         return self.length / self.lower_bound if self.lower_bound > 0 else float("nan")
 
 
@@ -126,7 +137,8 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     zones = partition(scene)
     seeds = np.random.SeedSequence(scene.planner.seed).spawn(len(zones) + 1)
     t = time.perf_counter()
-    bound, euclid_ring = euclidean_tour(scene)
+    euclid, euclid_ring = euclidean_tour(scene)
+    bound = held_karp_bound(np.vstack([scene.depot[None], scene.points]), euclid)
     bound_time = time.perf_counter() - t
     if method == "hierarchical":
         tick = (lambda done, total: progress("zones", done, total)) if progress else None
@@ -145,8 +157,9 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     timings["bound"] = bound_time
     timings["total"] = time.perf_counter() - started
     return Plan(scene=scene, method=method, order=order, path=path, path_point=labels, zones=zones,
-                roadmaps=tuple(views), length=polyline_length(path) + climb, lower_bound=bound + climb,
-                timings=timings, legs=legplanner)
+                roadmaps=tuple(views), length=polyline_length(path) + climb,
+                lower_bound=bound.value + climb, timings=timings, legs=legplanner, euclidean_tour=euclid + climb,
+                bound_method=bound.method)
 
 
 def _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run):
@@ -211,9 +224,8 @@ def _tighten_tour(scene, path, labels):
 def euclidean_tour(scene) -> tuple[float, np.ndarray]:
     """Obstacle-free Euclidean closed tour through the depot and every point (LKH).
 
-    This ignores obstacles, so no mission visiting these points can be
-    shorter than the optimal such tour; LKH finds it or comes within a
-    fraction of a percent on these sizes.
+    This ignores obstacles; it is the refinement's warm start and the
+    target of the Held-Karp ascent, not a bound (LKH may miss the optimum).
 
     Returns
     -------

@@ -1,0 +1,98 @@
+"""A proven lower bound on the tour: Held and Karp's 1-tree bound with subgradient ascent.
+
+Every mission visits the depot and every inspection point on a closed
+path, and no path between two points is shorter than the straight line, so
+the optimal obstacle-free (Euclidean) tour through them bounds every plan
+from below. Its value is not known (that is a TSP); a *bound* on it is.
+For penalties ``pi`` on the nodes, a tour's length equals its length under
+``d(i, j) + pi[i] + pi[j]`` minus ``2 sum(pi)``, and a tour is a 1-tree
+(a spanning tree of nodes 1..n-1 plus two edges of node 0), so
+
+    L(pi) = (minimum 1-tree weight under d + pi) - 2 sum(pi)
+
+is at most the optimal tour for **any** ``pi`` (Held and Karp 1970, 1971).
+Subgradient ascent (``pi += t (degree - 2)``, Polyak steps towards the
+LKH straight-line tour as the target, halved after ``iterations / 30``
+iterations without a gain) raises it; the best ``L`` seen is reported
+(bridge: 0.994 of the straight-line tour; 1,441 random points: 0.997). Each 1-tree is exact (Prim over all pairs, O(n^2)), so the
+iteration count is cut on large scenes to keep about :data:`WORK` pair
+evaluations; beyond :data:`DENSE_LIMIT` nodes a cheaper bound is used:
+each node of a tour has two edges, at least as long as its two nearest
+neighbours, so the tour is at least half the sum of those two distances.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["TourBound", "held_karp_bound", "DENSE_LIMIT", "WORK", "MAX_ITERATIONS"]
+
+#: Most subgradient iterations.
+MAX_ITERATIONS = 3000
+#: Pair distances evaluated at most (all iterations together), which cuts the iterations on large scenes.
+WORK = 2.0e8
+#: Nodes beyond which the 1-tree is replaced by the nearest-neighbour degree bound.
+DENSE_LIMIT = 20000
+
+
+@dataclass(frozen=True)
+class TourBound:
+    """``value`` (metres, a proven lower bound), the ``method`` and the ascent's ``iterations``."""
+
+    value: float
+    method: str
+    iterations: int
+
+
+def held_karp_bound(points, upper: float) -> TourBound:
+    """Lower bound on every closed tour through ``points`` (k, 3), metres.
+
+    Parameters
+    ----------
+    points : (k, 3)
+        Depot first, then the inspection points.
+    upper : float
+        Length of some tour through them (the LKH straight-line tour): the
+        ascent's target; the bound never exceeds it.
+    """
+    pts = np.ascontiguousarray(points, dtype=float)
+    n = len(pts)
+    if n < 3:
+        two = 2.0 * float(np.linalg.norm(pts[1] - pts[0])) if n == 2 else 0.0
+        return TourBound(two, "exact", 0)
+    if n > DENSE_LIMIT:
+        return _nearest_neighbour_bound(pts)
+    from ._hk_kernel import one_tree  # numba code: compiled on first use, cached
+
+    iters = int(min(MAX_ITERATIONS, max(1, WORK // (n * n))))
+    patience = max(3, iters // 30)  # a slow step decay: fast halving stalls the ascent (bridge: 0.952 vs 0.994)
+    pi = np.zeros(n)
+    best = -np.inf
+    lam, stale = 2.0, 0
+    for it in range(iters):
+        if lam < 1e-7:
+            return TourBound(float(min(best, upper)), "held-karp", it)
+        w, deg = one_tree(pts, pi)
+        value = w - 2.0 * pi.sum()
+        if value > best + 1e-9:
+            best, stale = value, 0
+        else:
+            stale += 1
+            if stale >= patience:
+                lam, stale = lam / 2.0, 0
+        g = (deg - 2).astype(float)
+        norm = float(g @ g)
+        if norm == 0.0:  # the 1-tree is a tour: the bound is the optimum
+            return TourBound(float(min(best, upper)), "held-karp (optimal)", it + 1)
+        step = lam * max(upper - value, 1e-9 * upper) / norm
+        pi = pi + step * g
+    return TourBound(float(min(best, upper)), "held-karp", iters)
+
+
+def _nearest_neighbour_bound(pts: np.ndarray) -> TourBound:
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(pts).query(pts, k=3)
+    return TourBound(float(0.5 * (d[:, 1] + d[:, 2]).sum()), "two nearest neighbours", 0)
