@@ -6,6 +6,8 @@ The clearance of the written legs is measured with python-fcl
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -17,9 +19,8 @@ from missionplan.planning.paths import tighten
 from missionplan.verify.certify import certify_polyline
 from missionplan.verify.legs import fcl_leg_distances
 
-from conftest import SCENES
+HOSTILE = Path(__file__).resolve().parent / "data" / "hostile"
 
-HOSTILE = SCENES.parent / "hostile"
 runner = CliRunner()
 BOX = box([0, 0, 0], [4, 4, 3])
 
