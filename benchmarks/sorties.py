@@ -55,7 +55,7 @@ def main(argv=None) -> int:
         t_return = time.perf_counter() - t0
         for parts in PARTS:
             v = dataclasses.replace(scene.vehicle, max_flight_time=T / parts)
-            s = dataclasses.replace(scene, vehicle=v, _prepared=scene._prepared)
+            s = dataclasses.replace(scene, vehicle=v)
             q = dataclasses.replace(p, scene=s)
             t1 = time.perf_counter()
             try:

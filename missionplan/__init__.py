@@ -2,13 +2,6 @@
 
 from __future__ import annotations
 
-import os as _os
-
-# pymavlink picks MAVLink 1 or 2 once, when mavutil is first imported, from
-# this variable; the mission protocol needs MAVLink 2 (mission_type), so set
-# it before anything imports pymavlink.
-_os.environ.setdefault("MAVLINK20", "1")
-
 __version__ = "0.1.0"
 
 from .errors import ExportError as ExportError

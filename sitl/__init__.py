@@ -16,14 +16,7 @@ leg_times : batch simulated time of polyline legs (edge weights)
 
 from __future__ import annotations
 
-import os as _os
-
-# pymavlink picks MAVLink 1 or 2 once, when mavutil is first imported, from
-# this variable; the mission protocol needs MAVLink 2 (mission_type), so set
-# it before anything imports pymavlink.
-_os.environ.setdefault("MAVLINK20", "1")
-
-from sitl import _cache  # noqa: E402
+from sitl import _cache
 
 _cache.sync()
 

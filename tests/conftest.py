@@ -20,7 +20,14 @@ Add fixtures here only when several test modules share them; keep each documente
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+
+# The one place MAVLINK20 is set. pymavlink's mavutil (which the tests use to
+# talk to the vehicle, and mavwp imports) picks MAVLink 1 or 2 from it when it is
+# first imported; the mission protocol needs MAVLink 2 (mission_type). The
+# package itself encodes with pymavlink.dialects.v20 directly and never reads it.
+os.environ.setdefault("MAVLINK20", "1")
 
 import pytest
 

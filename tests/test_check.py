@@ -37,7 +37,7 @@ def hand_mission(scene) -> Mission:
 
 
 def with_vehicle(scene, **kw):
-    return dataclasses.replace(scene, vehicle=dataclasses.replace(scene.vehicle, **kw), _prepared={})
+    return dataclasses.replace(scene, vehicle=dataclasses.replace(scene.vehicle, **kw))
 
 
 def rows(report) -> dict:
@@ -101,7 +101,7 @@ def test_item_and_time_limits(tiny_scene):
 
 def test_altitude_ceiling(tiny_scene):
     """A waypoint above geofence.max_altitude fails the altitude row, naming it."""
-    s = dataclasses.replace(tiny_scene, geofence=Geofence(margin=3.0, max_altitude=2.2), _prepared={})
+    s = dataclasses.replace(tiny_scene, geofence=Geofence(margin=3.0, max_altitude=2.2))
     r = rows(check_mission(hand_mission(tiny_scene), s))
     assert not r["altitude"].passed and "waypoint 7 is 2.50 m above start" in r["altitude"].detail
     assert r["fence"].passed  # the mission's own fence
@@ -109,7 +109,7 @@ def test_altitude_ceiling(tiny_scene):
 
 def test_scene_fence_contains_mission_and_catches_a_wanderer(tiny_scene):
     """The fence of mission_fence contains its mission; a waypoint 20 m out leaves it."""
-    s = dataclasses.replace(tiny_scene, geofence=Geofence(margin=2.0), _prepared={})
+    s = dataclasses.replace(tiny_scene, geofence=Geofence(margin=2.0))
     m = hand_mission(tiny_scene)
     fence = mission_fence(m, s)
     assert rows(check_mission(m, s, fence=fence))["fence"].passed
@@ -138,8 +138,7 @@ def test_plan_file_round_trip_and_cli(tiny_scene, tmp_path):
     """Written .plan with camera, gimbal and fence: check passes; a waypoint in the block fails (exit 1)."""
     from missionplan.mission.camera import apply_camera
 
-    s = dataclasses.replace(tiny_scene, camera=Camera(trigger=True), geofence=Geofence(margin=3.0, max_altitude=10.0),
-                            _prepared={})
+    s = dataclasses.replace(tiny_scene, camera=Camera(trigger=True), geofence=Geofence(margin=3.0, max_altitude=10.0))
     m = apply_camera(hand_mission(tiny_scene), s)
     out = tmp_path / "tiny.plan"
     write_qgc_plan(m, out, fence=mission_fence(m, s))
@@ -198,7 +197,7 @@ def test_planned_tiny_mission_passes_and_a_moved_waypoint_fails(tiny_scene, tmp_
     from missionplan.planning.planner import plan
 
     s = dataclasses.replace(tiny_scene, camera=Camera(trigger=True),
-                            geofence=Geofence(margin=3.0, max_altitude=10.0), _prepared={})
+                            geofence=Geofence(margin=3.0, max_altitude=10.0))
     m = from_plan(plan(s))
     out = tmp_path / "tiny.plan"
     write_qgc_plan(m, out, fence=mission_fence(m, s))

@@ -75,7 +75,7 @@ def test_gimbal_auto_aims_at_nearest_obstacle_point():
     assert pitch[0] == pytest.approx(-45.0)  # nearest point (3, 0, 1): 3 m out, 3 m down
     assert np.isnan(pitch[1])
     assert pitch[2] == pytest.approx(0.0)  # level with the face 1 m away
-    fixed = dataclasses.replace(scene, camera=Camera(gimbal_pitch=-30.0), _prepared={})
+    fixed = dataclasses.replace(scene, camera=Camera(gimbal_pitch=-30.0))
     assert gimbal_pitch_for(m, fixed)[[0, 2]].tolist() == [-30.0, -30.0]
 
 
@@ -85,7 +85,7 @@ def test_apply_camera_sets_items(tiny_scene):
 
     from test_check import hand_mission
 
-    s = dataclasses.replace(tiny_scene, camera=Camera(trigger=True), _prepared={})
+    s = dataclasses.replace(tiny_scene, camera=Camera(trigger=True))
     m = apply_camera(hand_mission(tiny_scene), s)
     cmds = [it.command for it in mission_items(m)]
     n_stop = int(m.stop.sum())
@@ -203,8 +203,7 @@ def test_planned_tiny_tour_split_in_sorties_passes_check(tiny_scene):
     path, pp = np.asarray(p.path), np.asarray(p.path_point)
     T = estimate_flight_time(np.vstack([tiny_scene.start, path, tiny_scene.start]),
                              np.r_[False, pp >= 0, False], tiny_scene.vehicle)
-    s = dataclasses.replace(tiny_scene, vehicle=dataclasses.replace(tiny_scene.vehicle, max_flight_time=0.9 * T),
-                            _prepared={})
+    s = dataclasses.replace(tiny_scene, vehicle=dataclasses.replace(tiny_scene.vehicle, max_flight_time=0.9 * T))
     where = {int(k): i for i, k in enumerate(pp) if k >= 0}
 
     def leg(a, b):  # stand-in for the roadmap: straight when clear, else along the tour

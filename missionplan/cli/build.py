@@ -218,7 +218,7 @@ def build(
         if no_refine:
             params = dataclasses.replace(params, refine=False)
         if params is not sc.planner:
-            sc = dataclasses.replace(sc, planner=params, _prepared=sc._prepared)
+            sc = dataclasses.replace(sc, planner=params)
         show = (lambda msg: stderr.print(f"[dim]{msg}[/dim]")) if (stderr.is_terminal and not json_out) else None
         p = plan(sc, method="flat" if flat else "hierarchical", observer=show)
         mission = from_plan(p)

@@ -144,77 +144,93 @@ def waypoints_from_items(items, home, origin=None) -> FlightPlan:
     """
     items = list(items)
     home = (float(home[0]), float(home[1]), float(home[2]))
-    frames_ok = (FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT)
-    nav = (NAV_TAKEOFF, NAV_WAYPOINT, NAV_LAND)
+    ref = origin if origin is not None else home
+    start = geodetic_to_enu([home[0]], [home[1]], [home[2]], ref)[0]
+    where = _nav_positions(items, home, ref)
+    walk = _Walk()
+    for k, it in enumerate(items):
+        walk.add(k, it, where)
+    return FlightPlan(
+        home=home,
+        start=np.asarray(start, float),
+        takeoff=None if walk.takeoff is None else np.asarray(walk.takeoff, float),
+        takeoff_yaw=float(walk.takeoff_yaw),
+        positions=np.array(walk.wp_pos, float).reshape(-1, 3),
+        yaw=np.array(walk.wp_yaw, float),
+        hold=np.array(walk.wp_hold, float),
+        acceptance=np.array(walk.wp_acc, float),
+        item_index=np.array(walk.wp_idx, int),
+        land=None if walk.land is None else np.asarray(walk.land, float),
+        land_yaw=float(walk.land_yaw),
+        speed=walk.speed,
+        rtl=walk.rtl,
+        actions=tuple(walk.actions),
+        unknown=tuple(walk.unknown),
+        items=tuple(items),
+    )
+
+
+_POSITION_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT)
+_NAV = (NAV_TAKEOFF, NAV_WAYPOINT, NAV_LAND)
+
+
+def _nav_positions(items: list[MavItem], home: tuple, ref) -> dict:
+    """Item index -> local ENU position of each take-off, waypoint and landing item."""
     positional_idx = []
     for k, it in enumerate(items):
-        if it.command in nav:
-            if it.frame not in frames_ok:
+        if it.command in _NAV:
+            if it.frame not in _POSITION_FRAMES:
                 raise MissionFileError(
                     f"items[{k}]: command {it.command} in frame {it.frame}; frames 0, 3, 5, 6 carry a position")
             if not (math.isfinite(it.x) and math.isfinite(it.y)):
                 if it.command == NAV_WAYPOINT:
                     raise MissionFileError(f"items[{k}]: waypoint without latitude / longitude")
             positional_idx.append(k)
-    ref = origin if origin is not None else home
-    start = geodetic_to_enu([home[0]], [home[1]], [home[2]], ref)[0]
-    pos_items = [items[k] for k in positional_idx]
     # Take-off and landing without lat/lon (NaN) happen at the current position: use home.
     filled = [MavItem(it.command, it.frame, it.params,
                       it.x if math.isfinite(it.x) else home[0],
                       it.y if math.isfinite(it.y) else home[1],
-                      it.z if math.isfinite(it.z) else 0.0, it.autocontinue) for it in pos_items]
-    local = _local(filled, home, ref)
-    where = dict(zip(positional_idx, local))
+                      it.z if math.isfinite(it.z) else 0.0, it.autocontinue)
+              for it in (items[k] for k in positional_idx)]
+    return dict(zip(positional_idx, _local(filled, home, ref)))
 
-    takeoff = land = None
-    takeoff_yaw = land_yaw = math.nan
-    wp_pos, wp_yaw, wp_hold, wp_acc, wp_idx = [], [], [], [], []
-    speed = None
-    rtl = False
-    actions, unknown = [], []
-    for k, it in enumerate(items):
+
+class _Walk:
+    """The items read in file order, sorted into take-off, waypoints, landing, actions and the rest."""
+
+    def __init__(self) -> None:
+        self.takeoff = self.land = None
+        self.takeoff_yaw = self.land_yaw = math.nan
+        self.wp_pos, self.wp_yaw, self.wp_hold, self.wp_acc, self.wp_idx = [], [], [], [], []
+        self.speed = None
+        self.rtl = False
+        self.actions, self.unknown = [], []
+
+    def add(self, k: int, it: MavItem, where: dict) -> None:
         c = it.command
-        if c == NAV_TAKEOFF and takeoff is None:
-            takeoff = where[k]
-            takeoff_yaw = it.params[3]
+        if c == NAV_TAKEOFF and self.takeoff is None:
+            self.takeoff, self.takeoff_yaw = where[k], it.params[3]
         elif c == NAV_WAYPOINT:
-            wp_pos.append(where[k])
-            wp_yaw.append(it.params[3])
-            wp_hold.append(it.params[0] if math.isfinite(it.params[0]) else 0.0)
-            acc = it.params[1]
-            wp_acc.append(acc if math.isfinite(acc) and acc > 0 else math.nan)
-            wp_idx.append(k)
-        elif c == NAV_LAND and land is None:
-            land = where[k]
-            land_yaw = it.params[3]
+            self._waypoint(k, it, where[k])
+        elif c == NAV_LAND and self.land is None:
+            self.land, self.land_yaw = where[k], it.params[3]
         elif c == NAV_RETURN_TO_LAUNCH:
-            rtl = True
-            unknown.append((k, it))
+            self.rtl = True
+            self.unknown.append((k, it))
         elif c in _ACTIONS and it.frame == FRAME_MISSION:
-            if c == DO_CHANGE_SPEED and speed is None and math.isfinite(it.params[1]) and it.params[1] > 0:
-                speed = float(it.params[1])
-            actions.append((len(wp_pos), it))
+            if c == DO_CHANGE_SPEED and self.speed is None and math.isfinite(it.params[1]) and it.params[1] > 0:
+                self.speed = float(it.params[1])
+            self.actions.append((len(self.wp_pos), it))
         else:
-            unknown.append((k, it))
-    return FlightPlan(
-        home=home,
-        start=np.asarray(start, float),
-        takeoff=None if takeoff is None else np.asarray(takeoff, float),
-        takeoff_yaw=float(takeoff_yaw),
-        positions=np.array(wp_pos, float).reshape(-1, 3),
-        yaw=np.array(wp_yaw, float),
-        hold=np.array(wp_hold, float),
-        acceptance=np.array(wp_acc, float),
-        item_index=np.array(wp_idx, int),
-        land=None if land is None else np.asarray(land, float),
-        land_yaw=float(land_yaw),
-        speed=speed,
-        rtl=rtl,
-        actions=tuple(actions),
-        unknown=tuple(unknown),
-        items=tuple(items),
-    )
+            self.unknown.append((k, it))
+
+    def _waypoint(self, k: int, it: MavItem, position) -> None:
+        self.wp_pos.append(position)
+        self.wp_yaw.append(it.params[3])
+        self.wp_hold.append(it.params[0] if math.isfinite(it.params[0]) else 0.0)
+        acc = it.params[1]
+        self.wp_acc.append(acc if math.isfinite(acc) and acc > 0 else math.nan)
+        self.wp_idx.append(k)
 
 
 def read_mission_file(path) -> tuple[tuple[float, float, float], list[MavItem]]:

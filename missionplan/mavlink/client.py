@@ -14,24 +14,31 @@ MAVSDK connection URL (``udpin://0.0.0.0:14540``, ``udpout://HOST:PORT``,
 
 Every wait is bounded: a vehicle that does not answer gives a
 :class:`~missionplan.errors.LinkError` naming what it did not answer, never
-a hang. MAVSDK is imported inside the functions (an edge dependency).
+a hang. The CLI imports this module only for the commands that talk to a vehicle.
 The library never prints: progress and warnings go to callbacks.
 """
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import queue
-import re
 import threading
 import time
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from mavsdk import ComponentType, Configuration, LogLevel, Mavsdk, log_subscribe
+from mavsdk.exceptions import MavsdkError
+from mavsdk.plugins.action import Action
+from mavsdk.plugins.mission_raw import MissionRaw
+from mavsdk.plugins.param import Param
+from mavsdk.plugins.telemetry import LandedState, Telemetry
+
 from ..errors import LinkError, MissionFileError
+from ..export.qgc_plan import read_qgc_plan
+from .follow import follow
+from .reports import FlightReport, Progress, UploadReport, compare_items, item_tuple, report_json
 
 __all__ = [
     "VehicleLink",
@@ -49,137 +56,6 @@ __all__ = [
 log = logging.getLogger("missionplan")
 
 _POSITIONAL_FRAMES = (0, 3, 5, 6)
-_FLIGHT_TIME = re.compile(r"flight time ([0-9.]+) s")
-
-
-def item_tuple(item) -> tuple:
-    """The fields of a MAVSDK raw ``MissionItem`` that a round trip must keep, in MAVLink order."""
-    return (int(item.seq), int(item.frame), int(item.command), int(item.autocontinue), float(item.param1),
-            float(item.param2), float(item.param3), float(item.param4), int(item.x), int(item.y), float(item.z),
-            int(item.mission_type))
-
-
-_FIELDS = ("seq", "frame", "command", "autocontinue", "param1", "param2", "param3", "param4", "x", "y", "z",
-           "mission_type")
-
-
-def _float_equal(a: float, b: float) -> bool:
-    if math.isnan(a) or math.isnan(b):
-        return math.isnan(a) and math.isnan(b)
-    # MAVLink params are float32: a round trip may keep only float32's 24-bit mantissa.
-    return abs(a - b) <= 1e-6 * max(1.0, abs(a), abs(b))
-
-
-def compare_items(sent, received) -> list[str]:
-    """Differences between two raw item lists, beyond MAVLink's precision.
-
-    Integer fields (sequence, frame, command, autocontinue, latitude and
-    longitude in 1e-7 degrees, mission type) must be equal; float32 fields
-    (param1-4, z) equal to float32 precision, NaN matching NaN. The
-    ``current`` flag is not compared (a vehicle marks its current item).
-
-    Returns
-    -------
-    list of str
-        One line per difference (empty when the lists agree).
-
-    Examples
-    --------
-    >>> from types import SimpleNamespace as I
-    >>> a = I(seq=0, frame=3, command=16, autocontinue=1, param1=0.0, param2=0.3, param3=0.0,
-    ...       param4=float("nan"), x=1, y=2, z=5.0, mission_type=0)
-    >>> compare_items([a], [a])
-    []
-    >>> compare_items([a], [I(**{**vars(a), "x": 3})])
-    ['item 0 (command 16): x sent 1, received 3']
-    """
-    out = []
-    if len(sent) != len(received):
-        out.append(f"{len(sent)} items sent, {len(received)} received")
-    for k, (a, b) in enumerate(zip(sent, received)):
-        ta, tb = item_tuple(a), item_tuple(b)
-        for name, va, vb in zip(_FIELDS, ta, tb):
-            same = _float_equal(va, vb) if isinstance(va, float) else va == vb
-            if not same:
-                out.append(f"item {k} (command {ta[2]}): {name} sent {va!r}, received {vb!r}")
-    return out
-
-
-@dataclass(frozen=True)
-class Progress:
-    """One progress update of a flight (what a progress bar shows)."""
-
-    current: int        # items done (MAVSDK's mission progress: current == total at the end)
-    total: int
-    distance_m: float   # flown so far, from position telemetry
-    elapsed_s: float    # wall-clock seconds since the mission started
-    relative_alt_m: float
-
-
-@dataclass
-class UploadReport:
-    """What an upload did. ``verified`` is True when the download matched item by item."""
-
-    url: str
-    autopilot: str
-    items: int
-    verified: bool = False
-    yaw_mode: int | None = None
-    yaw_mode_set: bool = False
-    warnings: list = field(default_factory=list)
-    connect_s: float = 0.0
-    upload_s: float = 0.0
-    verify_s: float = 0.0
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    def summary(self) -> str:
-        lines = [f"vehicle      {self.autopilot} on {self.url}",
-                 f"uploaded     {self.items} items in {self.upload_s:.2f} s",
-                 f"verified     {'identical after download' if self.verified else 'not verified'}"
-                 f" ({self.verify_s:.2f} s)"]
-        if self.yaw_mode is not None:
-            lines.append(f"MIS_YAWMODE  {self.yaw_mode}" + (" (set by us)" if self.yaw_mode_set else ""))
-        lines += [f"warning      {w}" for w in self.warnings]
-        return "\n".join(lines)
-
-
-@dataclass
-class FlightReport:
-    """How a flight went, from the vehicle's telemetry.
-
-    ``outcome`` is "landed" (mission finished, on the ground), "crashed"
-    (the vehicle reported a crash) or "disarmed" (it stopped before the end).
-    ``reached`` lists item numbers in the order MAVSDK reported them done.
-    """
-
-    upload: UploadReport
-    outcome: str = ""
-    total: int = 0
-    reached: list = field(default_factory=list)
-    in_order: bool = False
-    elapsed_s: float = 0.0
-    vehicle_flight_time_s: float | None = None
-    distance_m: float = 0.0
-    landing_offset_m: float | None = None
-    final_position: list | None = None
-    statustext: list = field(default_factory=list)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    def summary(self) -> str:
-        ft = "" if self.vehicle_flight_time_s is None else f", vehicle clock {self.vehicle_flight_time_s:.2f} s"
-        lines = [self.upload.summary(),
-                 f"outcome      {self.outcome}",
-                 f"items        {len(set(self.reached))} of {self.total} reached"
-                 + (" in order" if self.in_order else " (not in order)"),
-                 f"time         {self.elapsed_s:.1f} s wall{ft}",
-                 f"distance     {self.distance_m:.1f} m"]
-        if self.landing_offset_m is not None:
-            lines.append(f"landing      {self.landing_offset_m:.2f} m from home")
-        return "\n".join(lines)
 
 
 _LOG_ROUTED = False
@@ -190,8 +66,6 @@ def _route_mavsdk_log() -> None:
     global _LOG_ROUTED
     if _LOG_ROUTED:
         return
-    from mavsdk import LogLevel, log_subscribe
-
     mlog = logging.getLogger("missionplan.mavsdk")
     levels = {LogLevel.DEBUG: logging.DEBUG, LogLevel.INFO: logging.INFO, LogLevel.WARN: logging.WARNING,
               LogLevel.ERROR: logging.ERROR}
@@ -255,18 +129,12 @@ class VehicleLink:
         self.close()
 
     def open(self) -> None:
-        from mavsdk import ComponentType, Configuration, Mavsdk
-        from mavsdk.plugins.action import Action
-        from mavsdk.plugins.mission_raw import MissionRaw
-        from mavsdk.plugins.param import Param
-        from mavsdk.plugins.telemetry import Telemetry
-
         _route_mavsdk_log()
         t0 = time.monotonic()
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         try:
             self._mavsdk.add_any_connection_with_handle(self.url)
-        except Exception as exc:  # MAVSDK's ConnectionError, with its result name
+        except MavsdkError as exc:  # MAVSDK's ConnectionError, with its result name
             self.close()
             raise LinkError(f"--connect {self.url}: cannot open ({exc})") from None
         box: list = []
@@ -361,7 +229,7 @@ class VehicleLink:
         except LinkError:
             try:
                 self.mission.cancel_mission_upload()
-            except Exception:  # nothing to cancel
+            except MavsdkError:  # nothing to cancel
                 pass
             raise
         if result.name != "SUCCESS":
@@ -383,7 +251,7 @@ class VehicleLink:
                                  "follows waypoint yaw (param 4)"]
         try:
             value = int(self._blocking(lambda: self.param.get_param_int("MIS_YAWMODE"), "reading MIS_YAWMODE"))
-        except Exception as exc:
+        except (MavsdkError, LinkError) as exc:  # ParamError, or no answer
             return None, False, [f"could not read MIS_YAWMODE ({exc}); yaw setpoints may be ignored"]
         if value == 0:
             return 0, False, []
@@ -393,7 +261,7 @@ class VehicleLink:
         try:
             self._blocking(lambda: self.param.set_param_int("MIS_YAWMODE", 0), "setting MIS_YAWMODE")
             value = int(self._blocking(lambda: self.param.get_param_int("MIS_YAWMODE"), "reading MIS_YAWMODE"))
-        except Exception as exc:
+        except (MavsdkError, LinkError) as exc:  # ParamError, or no answer
             raise LinkError(f"--set-yaw-mode: could not set MIS_YAWMODE to 0 ({exc})") from None
         if value != 0:
             raise LinkError(f"--set-yaw-mode: MIS_YAWMODE reads {value} after setting it to 0")
@@ -402,7 +270,7 @@ class VehicleLink:
     # ------------------------------------------------------------ flying
 
     def fly(self, total: int, *, home=None, timeout: float, on_progress: Callable | None = None,
-            silence_s: float = 10.0) -> dict:
+            silence_s: float = 10.0, upload: UploadReport | None = None) -> FlightReport:
         """Arm, start the uploaded mission and follow it until it lands (or fails).
 
         Parameters
@@ -416,11 +284,8 @@ class VehicleLink:
         on_progress : callable(Progress), optional
         silence_s : float
             Seconds without telemetry after which the vehicle counts as lost.
-
-        Returns
-        -------
-        dict
-            The fields of :class:`FlightReport` after ``upload``.
+        upload : UploadReport, optional
+            Kept in the report.
 
         Raises
         ------
@@ -428,25 +293,8 @@ class VehicleLink:
             Arming or the mission start is refused, the vehicle goes silent,
             or the flight does not end within ``timeout``.
         """
-        from mavsdk.plugins.telemetry import LandedState
-
-        from ..geometry.geodesy import geodetic_to_enu
-
         events: queue.Queue = queue.Queue()
-        subs = [
-            (self.mission.unsubscribe_mission_progress,
-             self.mission.subscribe_mission_progress(lambda p, u: events.put(("progress", (p.current, p.total))))),
-            (self.telemetry.unsubscribe_position, self.telemetry.subscribe_position(lambda p, u: events.put(
-                ("position", (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m, p.relative_altitude_m))))),
-            (self.telemetry.unsubscribe_landed_state,
-             self.telemetry.subscribe_landed_state(lambda s, u: events.put(("landed", s)))),
-            (self.telemetry.unsubscribe_armed, self.telemetry.subscribe_armed(lambda a, u: events.put(("armed", a)))),
-            (self.telemetry.unsubscribe_status_text,
-             self.telemetry.subscribe_status_text(lambda s, u: events.put(("text", (s.type.name, s.text))))),
-        ]
-        rep: dict = {"outcome": "", "total": total, "reached": [], "in_order": False, "elapsed_s": 0.0,
-                     "vehicle_flight_time_s": None, "distance_m": 0.0, "landing_offset_m": None,
-                     "final_position": None, "statustext": []}
+        subs = self._subscribe(events)
         try:
             result, _ = self._wait_async(self.action.arm_async, "arming")
             if result.name != "SUCCESS":
@@ -454,98 +302,30 @@ class VehicleLink:
             result, _ = self._wait_async(self.mission.start_mission_async, "mission start")
             if result.name != "SUCCESS":
                 raise LinkError(f"mission start refused: {_result_text(result)} ({result.name})")
-            self._follow(events, rep, total, home, timeout, on_progress, silence_s, LandedState, geodetic_to_enu)
+            report = follow(events, total, home=home, timeout=timeout, silence_s=silence_s, on_progress=on_progress)
         finally:
             for unsub, handle in subs:
                 try:
                     unsub(handle)
-                except Exception:  # the plugin is gone already
+                except MavsdkError:  # the plugin is gone already
                     pass
-        return rep
+        report.upload = upload
+        return report
 
-    def _follow(self, events, rep, total, home, timeout, on_progress, silence_s, LandedState, to_enu) -> None:
-        t0 = time.monotonic()
-        last_heard = t0
-        current = 0
-        prev_pos = None
-        last_pos = None
-        armed_seen = False
-        landed = None
-        while True:
-            now = time.monotonic()
-            if now - t0 > timeout:
-                raise LinkError(f"flight not finished within {timeout:g} s (item {current} of {total} done)")
-            if now - last_heard > silence_s:
-                raise LinkError(f"lost the vehicle: no telemetry for {silence_s:g} s (item {current} of {total} done)")
-            try:
-                kind, data = events.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            last_heard = time.monotonic()
-            if kind == "progress":
-                cur, tot = data
-                if tot > 0 and cur > current:
-                    rep["reached"].extend(range(current, min(cur, tot)))
-                    current = min(cur, tot)
-            elif kind == "position":
-                lat, lon, amsl, rel = data
-                if math.isfinite(lat) and math.isfinite(lon):
-                    last_pos = data
-                    if prev_pos is not None:
-                        d = to_enu([lat], [lon], [amsl], prev_pos[:3])[0]
-                        rep["distance_m"] += float(math.sqrt(float(d @ d)))
-                    prev_pos = data
-            elif kind == "landed":
-                landed = data
-            elif kind == "armed":
-                # A first False may be stale (from before arming): it counts once True was seen.
-                armed_seen |= bool(data)
-                if not data and armed_seen:
-                    rep["_disarmed"] = True
-            elif kind == "text":
-                level, text = data
-                rep["statustext"].append(f"{level.lower()}: {text}")
-                m = _FLIGHT_TIME.search(text)
-                if m:
-                    rep["vehicle_flight_time_s"] = float(m.group(1))
-                if "crash" in text.lower():
-                    rep["outcome"] = "crashed"
-            if on_progress is not None and kind in ("progress", "position"):
-                on_progress(Progress(current, total, rep["distance_m"], time.monotonic() - t0,
-                                     last_pos[3] if last_pos else math.nan))
-            finished = current >= total and total > 0
-            disarmed = rep.get("_disarmed", False)
-            if rep["outcome"] == "crashed" and disarmed:
-                break
-            # The landing item is reached on touchdown: on the ground or disarmed after it is the end.
-            if finished and (disarmed or landed == LandedState.ON_GROUND):
-                rep["outcome"] = "landed"
-                # Collect the last messages (flight time) for a moment.
-                end = time.monotonic() + 0.5
-                while time.monotonic() < end:
-                    try:
-                        kind, data = events.get(timeout=0.1)
-                    except queue.Empty:
-                        continue
-                    if kind == "text":
-                        rep["statustext"].append(f"{data[0].lower()}: {data[1]}")
-                        m = _FLIGHT_TIME.search(data[1])
-                        if m:
-                            rep["vehicle_flight_time_s"] = float(m.group(1))
-                    elif kind == "position":
-                        last_pos = data
-                break
-            if disarmed and not finished:
-                rep["outcome"] = "disarmed"
-                break
-        rep.pop("_disarmed", None)
-        rep["elapsed_s"] = time.monotonic() - t0
-        rep["in_order"] = rep["reached"] == list(range(total))
-        if last_pos is not None:
-            rep["final_position"] = list(last_pos)
-            if home is not None:
-                d = to_enu([last_pos[0]], [last_pos[1]], [home[2]], home)[0]
-                rep["landing_offset_m"] = float(math.hypot(d[0], d[1]))
+    def _subscribe(self, events: queue.Queue) -> list:
+        """Telemetry streams onto ``events`` as `missionplan.mavlink.follow` reads them; (unsubscribe, handle) pairs."""
+        m, t = self.mission, self.telemetry
+        return [
+            (m.unsubscribe_mission_progress,
+             m.subscribe_mission_progress(lambda p, u: events.put(("progress", (p.current, p.total))))),
+            (t.unsubscribe_position, t.subscribe_position(lambda p, u: events.put(
+                ("position", (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m, p.relative_altitude_m))))),
+            (t.unsubscribe_landed_state,
+             t.subscribe_landed_state(lambda s, u: events.put(("on_ground", s == LandedState.ON_GROUND)))),
+            (t.unsubscribe_armed, t.subscribe_armed(lambda a, u: events.put(("armed", a)))),
+            (t.unsubscribe_status_text,
+             t.subscribe_status_text(lambda s, u: events.put(("text", (s.type.name, s.text))))),
+        ]
 
 
 # ---------------------------------------------------------------- plan files
@@ -560,13 +340,11 @@ def import_plan_items(path, mission_raw) -> tuple[list, tuple]:
     home : (lat deg, lon deg, alt m AMSL)
         The plan's ``plannedHomePosition``.
     """
-    from ..export.qgc_plan import read_qgc_plan
-
     path = Path(path)
     home, ours = read_qgc_plan(path)  # MissionFileError naming the problem
     try:
         data = mission_raw.import_qgroundcontrol_mission(str(path))
-    except Exception as exc:
+    except MavsdkError as exc:  # MissionRawError with MAVSDK's reason
         raise MissionFileError(f"{path}: MAVSDK cannot import this plan ({exc})") from None
     items = list(data.mission_items)
     # For an ArduPilot vehicle MAVSDK's importer puts the home position in front as item 0
@@ -623,18 +401,4 @@ def fly_mission(link: VehicleLink, items, *, home=None, set_yaw_mode: bool = Fal
                 flight_timeout: float = 600.0, on_progress: Callable | None = None) -> FlightReport:
     """`upload_mission`, then `VehicleLink.fly`; returns the :class:`FlightReport`."""
     up = upload_mission(link, items, set_yaw_mode=set_yaw_mode, timeout=timeout, home=home)
-    data = link.fly(len(items), home=home, timeout=flight_timeout, on_progress=on_progress)
-    return FlightReport(upload=up, **data)
-
-
-def report_json(report) -> str:
-    """One JSON object (NaN written as null)."""
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        return v
-    return json.dumps(clean(report.to_dict()), sort_keys=True)
+    return link.fly(len(items), home=home, timeout=flight_timeout, on_progress=on_progress, upload=up)

@@ -9,14 +9,12 @@ a mission replaces the old one only once fully received.
 
 from __future__ import annotations
 
-import os
 import struct
 import time
 import zlib
 from dataclasses import dataclass, field
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink
 
 from .udp import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, Link, px4_custom_mode
 

@@ -5,12 +5,10 @@ Part of :mod:`missionplan.mavlink.vehicle`; see there.
 
 from __future__ import annotations
 
-import os
 import socket
 from dataclasses import dataclass
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink
 
 __all__ = ["Endpoint", "parse_endpoint", "px4_custom_mode", "Link", "PX4_MAIN_AUTO", "PX4_SUB_AUTO_LOITER",
            "PX4_SUB_AUTO_MISSION", "PX4_SUB_AUTO_RTL", "PX4_SUB_AUTO_LAND"]

@@ -10,7 +10,6 @@ Units: metres (local ENU), seconds, m/s.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Callable

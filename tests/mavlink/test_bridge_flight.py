@@ -8,15 +8,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 
 import numpy as np
 import pytest
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink
 
 from tests.mavlink.common import ROOT, VehicleProcess, cli, free_port  # noqa: E402
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import socket
 import threading
 import time
@@ -10,7 +9,7 @@ import time
 import pytest
 
 from missionplan.errors import LinkError
-from missionplan.mavlink.client import VehicleLink, compare_items, fly_mission, item_tuple, upload_mission
+from missionplan.mavlink.client import VehicleLink, compare_items, fly_mission, upload_mission
 from tests.mavlink.common import HOME, free_port, start_vehicle_thread, wait_until, write_small_plan
 
 pytestmark = pytest.mark.timeout(90)
@@ -40,8 +39,7 @@ def test_round_trip_identical_and_flight_in_order(vehicle_link):
     assert rep.landing_offset_m < 0.1
     assert [s for s, _ in v.reached_log] == list(range(len(items)))
     assert rep.vehicle_flight_time_s is not None and rep.vehicle_flight_time_s > 0
-    assert [item_tuple(a) for a in link.download()] == [item_tuple(a) for a in items] or \
-        compare_items(items, link.download()) == []
+    assert compare_items(items, link.download()) == []
 
 
 @pytest.mark.parametrize("vehicle_link", [1], indirect=True)
@@ -73,7 +71,7 @@ def test_second_upload_while_flying(vehicle_link, tmp_path):
     link.upload(second)
     assert compare_items(second, link.download()) == []
     th.join(60)
-    assert done["r"]["outcome"] == "landed"
+    assert done["r"].outcome == "landed"
     seqs = [s for s, _ in v.reached_log]
     assert seqs[-1] == len(items) - 1 and seqs == sorted(seqs)
 
@@ -87,7 +85,6 @@ def test_no_vehicle_is_a_clear_timeout():
 
 def test_vehicle_that_never_answers_the_mission_protocol(tmp_path):
     """A heartbeat-only vehicle: the upload fails with a clear LinkError within a bounded time."""
-    os.environ.setdefault("MAVLINK20", "1")
     from pymavlink.dialects.v20 import common as mavlink
 
     port = free_port()
@@ -116,7 +113,6 @@ def test_vehicle_that_never_answers_the_mission_protocol(tmp_path):
 
 def test_flying_into_an_obstacle_is_a_crash(tmp_path):
     """With a scene, a leg through an obstacle ends in a crash: STATUSTEXT naming it, vehicle disarmed."""
-    from missionplan.mavlink.client import upload_mission
     from missionplan.scene import parse_scene
 
     scene = parse_scene({
@@ -134,7 +130,7 @@ def test_flying_into_an_obstacle_is_a_crash(tmp_path):
     finally:
         stop.set()
         v._thread.join(5)
-    assert rep["outcome"] == "crashed"
-    assert any("crash: hit wall" in t for t in rep["statustext"])
+    assert rep.outcome == "crashed"
+    assert any("crash: hit wall" in t for t in rep.statustext)
     assert v.crashed and not v.armed
     assert 2.9 <= v.position[1] <= 5.1  # stopped where it hit

@@ -5,14 +5,12 @@ Each test talks to an in-process vehicle (kinematic stand-in simulator) on its o
 
 from __future__ import annotations
 
-import os
 import time
 
 import pytest
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink
 
 from tests.mavlink.common import HOME, free_port, start_vehicle_thread, wait_until  # noqa: E402
 

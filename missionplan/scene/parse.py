@@ -1,228 +1,27 @@
-"""The scene: what the user gives (``../shared/scene-format.md``, version 1).
+"""Reading a scene: YAML or a mapping -> a validated :class:`~missionplan.scene.Scene`.
 
-``load_scene(path)`` reads a YAML file and ``parse_scene(mapping)``
-validates it; both return a frozen :class:`Scene` or raise
-:class:`~missionplan.errors.SceneError` naming the field. The stages after
-this one trust their input: every rule of the format is enforced here, once.
-
-Coordinates are local ENU metres (x east, y north, z up); yaw is compass
-degrees (0 north, 90 east).
+Part of :mod:`missionplan.scene` (import from there). One reader per section;
+the rules across sections are in :mod:`missionplan.scene.checks`; the typed
+field readers (number, coordinate, ...) in :mod:`missionplan._scene_parse`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial import QhullError
 
-from . import _scene_parse as P
-from .geometry import polytope as poly
-from ._scene_mesh import check_mesh_clearance, mesh_obstacle
-from .errors import SceneError
-from .geometry.mesh import MeshSource
-from .geometry.polytope import ObstacleSet, Polytope
+from .. import _scene_parse as P
+from ..errors import SceneError
+from ..geometry import polytope as poly
+from ..geometry.polytope import ObstacleSet, Polytope
+from .._scene_mesh import check_mesh_clearance, mesh_obstacle
+from .checks import check_ceiling, check_clearance, check_ground, check_takeoff
+from .model import LIMITS, Camera, Geofence, Obstacle, Origin, PlannerParams, Scene, Vehicle, takeoff_height
 
-__all__ = [
-    "Origin",
-    "Vehicle",
-    "PlannerParams",
-    "Camera",
-    "Geofence",
-    "Obstacle",
-    "Scene",
-    "load_scene",
-    "parse_scene",
-    "LIMITS",
-]
-
-#: Sizes refused up front (absurd inputs are never attempted).
-LIMITS = {
-    "intermediate_points": 200_000,
-    "global_intermediate_points": 200_000,
-    "obstacles": 20_000,
-    "inspection_points": 50_000,
-    "vertices": 10_000,
-    "halfspaces": 10_000,
-}
-
-
-@dataclass(frozen=True)
-class Origin:
-    """WGS84 position of local (0, 0, 0): degrees, and metres above mean sea level."""
-
-    lat: float
-    lon: float
-    alt: float
-
-
-@dataclass(frozen=True)
-class Vehicle:
-    """Vehicle limits of the mission (metres, seconds, m/s).
-
-    ``max_flight_time`` (s per battery, reserve included) and ``max_items``
-    (autopilot mission size limit) are optional; ``None`` means unlimited.
-    ``autopilot`` (``"px4"`` or ``"ardupilot"``) picks the MAVLink item layout.
-    """
-
-    max_speed: float = 1.1
-    clearance: float = 0.6
-    acceptance_radius: float = 0.3
-    hold_time: float = 0.0
-    max_flight_time: float | None = None
-    max_items: int | None = None
-    autopilot: str = "px4"
-
-
-@dataclass(frozen=True)
-class Camera:
-    """Camera and gimbal actions at inspection points (optional scene section).
-
-    ``gimbal_pitch`` is degrees (0 level, -90 down), or ``None`` for
-    ``auto``: aim at the nearest obstacle point. ``protocol`` is
-    ``"gimbal_manager"`` (MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW) or ``"mount"``
-    (MAV_CMD_DO_MOUNT_CONTROL).
-    """
-
-    trigger: bool = True
-    gimbal_pitch: float | None = None
-    protocol: str = "gimbal_manager"
-
-
-@dataclass(frozen=True)
-class Geofence:
-    """Inclusion fence around everything the mission flies (optional scene section)."""
-
-    margin: float = 5.0
-    max_altitude: float | None = None
-
-
-@dataclass(frozen=True)
-class PlannerParams:
-    """Planner knobs; the paper's symbols in brackets.
-
-    Attributes
-    ----------
-    intermediate_points : [n_i] random roadmap points per zone.
-    edge_radius : [d-bar] longest roadmap edge inside a zone, metres.
-    global_intermediate_points : [n_i] random points of the global roadmap.
-    global_edge_radius : [d-bar_g] longest global roadmap edge, metres.
-    seed : the same scene and seed give the same mission, byte for byte.
-    cost : edge weight of the TSPs: ``"distance"`` (default), ``"time"``
-        (trapezoidal speed profile) or ``"simulated"`` (the quadrotor model).
-    refine : after the hierarchical tour, re-order all points with LKH over
-        the legs already computed, and keep the result if shorter (beyond
-        the paper; ``false`` gives the paper's plain Algorithm 1).
-    """
-
-    intermediate_points: int = 1000
-    edge_radius: float = 3.0
-    global_intermediate_points: int = 1000
-    global_edge_radius: float = 12.0
-    seed: int = 0
-    cost: str = "distance"
-    refine: bool = True
-
-
-@dataclass(frozen=True, eq=False)
-class Obstacle:
-    """A named convex obstacle, with the zone label the user gave (or ``None``).
-
-    ``name`` is the user's, or ``obstacle-<index>`` (0-based, as listed) when
-    the scene gives none; names are unique within a scene.
-
-    A mesh obstacle (form ``mesh``) becomes one Obstacle per convex part,
-    named ``<name>#<k>``, each with the mesh's zone and ``mesh`` set: the
-    :class:`~missionplan.geometry.mesh.MeshSource` holding the original
-    triangles (``vertices (n, 3)``, ``faces (m, 3)``, ``watertight``), one
-    object shared by all parts of that mesh (:attr:`Scene.meshes` lists
-    each once). ``mesh`` is ``None`` for box, vertices and halfspaces.
-    """
-
-    name: str
-    polytope: Polytope
-    zone: str | None = None
-    mesh: MeshSource | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class Scene:
-    """A validated scene.
-
-    Attributes
-    ----------
-    name : str
-    origin : Origin or None
-        Needed for geodetic exports only.
-    start : (3,) float
-        p*, the take-off and landing position.
-    ground : float or None
-        z of the ground plane.
-    vehicle, planner : Vehicle, PlannerParams
-    obstacles : tuple of Obstacle
-    points : (k, 3) float
-        Inspection points, in the order the user listed them.
-    yaw : (k,) float
-        Compass degrees the user asked for, NaN where unset.
-    point_names : tuple of str
-        The user's names, ``p<index>`` where unnamed (0-based, as listed).
-    camera, geofence : optional sections, ``None`` when absent.
-    source : str
-        Where the scene came from (a path, or ``"<mapping>"``), for messages.
-    mesh_fields : tuple of MeshField
-        Each mesh obstacle as given: its triangles, its decomposition
-        (parts, enlargement, time, cached or not) and ``concavity``.
-    """
-
-    name: str
-    origin: Origin | None
-    start: np.ndarray
-    ground: float | None
-    vehicle: Vehicle
-    planner: PlannerParams
-    obstacles: tuple
-    points: np.ndarray
-    yaw: np.ndarray
-    point_names: tuple
-    camera: Camera | None = None
-    geofence: Geofence | None = None
-    source: str = "<mapping>"
-    mesh_fields: tuple = ()
-    _prepared: dict = field(default_factory=dict, repr=False, compare=False)
-
-    @property
-    def obstacle_set(self) -> ObstacleSet:
-        """All obstacles, prepared for bulk clearance queries (built once)."""
-        if "set" not in self._prepared:
-            self._prepared["set"] = ObstacleSet.of([o.polytope for o in self.obstacles])
-        return self._prepared["set"]
-
-    @property
-    def meshes(self) -> tuple:
-        """The :class:`~missionplan.geometry.mesh.MeshSource` of each mesh obstacle, once each, in scene order."""
-        return tuple(f.source for f in self.mesh_fields)
-
-    @property
-    def takeoff_height(self) -> float:
-        """Metres above ``start`` the take-off climbs to before the first leg.
-
-        The vertical take-off and landing columns are checked clear by the
-        loader; every other waypoint stays ``clearance`` above ``ground``.
-        """
-        return takeoff_height(self.start, self.ground, self.vehicle.clearance)
-
-    @property
-    def depot(self) -> np.ndarray:
-        """The point above ``start`` where the tour begins and ends, (3,)."""
-        return self.start + np.array([0.0, 0.0, self.takeoff_height])
-
-
-def takeoff_height(start: np.ndarray, ground: float | None, clearance: float) -> float:
-    """Take-off climb: at least 1 m, and ``clearance`` above ``ground``."""
-    base = 1.0 if ground is None else max(1.0, ground + clearance - float(start[2]))
-    return max(base, clearance)
+__all__ = ["load_scene", "parse_scene"]
 
 
 def load_scene(path, *, mesh_cache: bool = True) -> Scene:
@@ -297,19 +96,8 @@ def parse_scene(mapping, *, source: str = "<mapping>", mesh_cache: bool = True) 
     version = P.require(top, "missionplan", "")
     if isinstance(version, bool) or not isinstance(version, int) or version != 1:
         raise SceneError("missionplan", "must be 1 (the only scene format version)", version)
-    # Sizes first: an absurd scene is refused before any work is done on it.
-    raw_obstacles = top.get("obstacles")
-    raw_obstacles = [] if raw_obstacles is None else P.sized_list(raw_obstacles, "obstacles", limit=LIMITS["obstacles"])
-    raw_points = P.sized_list(
-        P.require(top, "inspection_points", ""), "inspection_points", limit=LIMITS["inspection_points"]
-    )
-    if not raw_points:
-        raise SceneError("inspection_points", "must list at least one point", raw_points)
-
-    if "name" in top:
-        name = P.string(top["name"], "name")
-    else:
-        name = Path(source).stem if source and not source.startswith("<") else "scene"
+    raw_obstacles, raw_points = _sized_lists(top)
+    name = _name(top, source)
     vehicle = _vehicle(top.get("vehicle"))
     planner = _planner(top.get("planner"))
     camera = _camera(top["camera"]) if top.get("camera") is not None else None
@@ -319,21 +107,10 @@ def parse_scene(mapping, *, source: str = "<mapping>", mesh_cache: bool = True) 
     ground = P.number(top["ground"], "ground") if top.get("ground") is not None else None
     points, yaw, point_names = _points(raw_points)
     obstacles, mesh_fields = _obstacles(raw_obstacles, source, mesh_cache)
-
-    obstacle_set = ObstacleSet.of([o.polytope for o in obstacles])
-    _check_ground(start, points, ground, vehicle.clearance)
-    top = start + np.array([0.0, 0.0, takeoff_height(start, ground, vehicle.clearance)])
-    check_mesh_clearance(mesh_fields, start, top, points, vehicle.clearance)
-    convex = [o for o in obstacles if o.mesh is None]
-    convex_set = obstacle_set if len(convex) == len(obstacles) else ObstacleSet.of([o.polytope for o in convex])
-    _check_clearance(convex, convex_set, start, points, vehicle.clearance)
-    _check_takeoff(convex, convex_set, start, ground, vehicle.clearance)
-    if geofence is not None and geofence.max_altitude is not None:
-        _check_ceiling(start, points, ground, vehicle.clearance, geofence.max_altitude)
-
+    _check_rules(obstacles, mesh_fields, start, points, ground, vehicle.clearance, geofence)
     for array in (start, points, yaw):
         array.flags.writeable = False
-    scene = Scene(
+    return Scene(
         name=name,
         origin=origin,
         start=start,
@@ -349,8 +126,38 @@ def parse_scene(mapping, *, source: str = "<mapping>", mesh_cache: bool = True) 
         source=source,
         mesh_fields=tuple(mesh_fields),
     )
-    scene._prepared["set"] = obstacle_set
-    return scene
+
+
+def _sized_lists(top: dict) -> tuple[list, list]:
+    """The obstacle and point lists, sizes checked first: an absurd scene is refused before any work on it."""
+    raw_obstacles = top.get("obstacles")
+    raw_obstacles = [] if raw_obstacles is None else P.sized_list(raw_obstacles, "obstacles", limit=LIMITS["obstacles"])
+    raw_points = P.sized_list(
+        P.require(top, "inspection_points", ""), "inspection_points", limit=LIMITS["inspection_points"]
+    )
+    if not raw_points:
+        raise SceneError("inspection_points", "must list at least one point", raw_points)
+    return raw_obstacles, raw_points
+
+
+def _name(top: dict, source: str) -> str:
+    if "name" in top:
+        return P.string(top["name"], "name")
+    return Path(source).stem if source and not source.startswith("<") else "scene"
+
+
+def _check_rules(obstacles, mesh_fields, start, points, ground, clearance, geofence) -> None:
+    """The rules across sections (:mod:`missionplan.scene.checks`); mesh obstacles against their triangles."""
+    check_ground(start, points, ground, clearance)
+    top = start + np.array([0.0, 0.0, takeoff_height(start, ground, clearance)])
+    check_mesh_clearance(mesh_fields, start, top, points, clearance)
+    convex = [o for o in obstacles if o.mesh is None]
+    convex_set = ObstacleSet.of([o.polytope for o in convex])
+    check_clearance(convex, convex_set, start, points, clearance)
+    check_takeoff(convex, convex_set, start, ground, clearance)
+    if geofence is not None and geofence.max_altitude is not None:
+        check_ceiling(start, points, ground, clearance, geofence.max_altitude)
+
 
 
 # ----------------------------------------------------------------------------
@@ -551,73 +358,3 @@ def _wrap(path: str, build, *args) -> Polytope:
 
 # ----------------------------------------------------------------------------
 # Rules across sections
-# ----------------------------------------------------------------------------
-
-
-def _fmt(x: np.ndarray) -> list:
-    return [float(f"{v:.6g}") for v in x]
-
-
-def _nearest(obstacles, point: np.ndarray) -> tuple[str, float]:
-    d = [float(poly.point_distance(point[None], o.polytope)[0]) for o in obstacles]
-    k = int(np.argmin(d))
-    return obstacles[k].name, d[k]
-
-
-def _check_ground(start, points, ground, clearance) -> None:
-    if ground is None:
-        return
-    if start[2] < ground:
-        raise SceneError("start", f"is below ground (z {ground:g})", _fmt(start))
-    low = np.flatnonzero(points[:, 2] < ground + clearance)
-    if len(low):
-        i = int(low[0])
-        raise SceneError(
-            f"inspection_points[{i}]",
-            f"is {points[i, 2] - ground:.3g} m above ground (z {ground:g}), less than vehicle.clearance {clearance:g}",
-            _fmt(points[i]),
-        )
-
-
-def _check_clearance(obstacles, obstacle_set, start, points, clearance) -> None:
-    if not obstacles:
-        return
-    for path, x in (("start", start[None]), ("inspection_points", points)):
-        ok = poly.points_clearance_ok(obstacle_set, x, clearance)
-        bad = np.flatnonzero(~ok)
-        if len(bad):
-            i = int(bad[0])
-            name, d = _nearest(obstacles, x[i])
-            where = path if path == "start" else f"{path}[{i}]"
-            text = f"is inside obstacle {name!r}" if d == 0 else f"is {d:.3g} m from obstacle {name!r}"
-            raise SceneError(where, f"{text}, nearer than vehicle.clearance {clearance:g}", _fmt(x[i]))
-
-
-def _check_takeoff(obstacles, obstacle_set, start, ground, clearance) -> None:
-    if not obstacles:
-        return
-    top = start + np.array([0.0, 0.0, takeoff_height(start, ground, clearance)])
-    if not poly.segments_clearance_ok(obstacle_set, start[None], top[None], clearance)[0]:
-        d = [float(poly.segment_distance(start[None], top[None], o.polytope)[0]) for o in obstacles]
-        k = int(np.argmin(d))
-        raise SceneError(
-            "start",
-            f"the take-off and landing column up to z {top[2]:g} passes {d[k]:.3g} m from obstacle "
-            f"{obstacles[k].name!r}, nearer than vehicle.clearance {clearance:g}",
-            _fmt(start),
-        )
-
-
-def _check_ceiling(start, points, ground, clearance, ceiling) -> None:
-    rel = points[:, 2] - start[2]
-    high = np.flatnonzero(rel > ceiling)
-    if len(high):
-        i = int(high[0])
-        raise SceneError(
-            f"inspection_points[{i}]",
-            f"is {rel[i]:.3g} m above start, higher than geofence.max_altitude {ceiling:g}",
-            _fmt(points[i]),
-        )
-    climb = takeoff_height(start, ground, clearance)
-    if climb > ceiling:
-        raise SceneError("geofence.max_altitude", f"is below the take-off height {climb:g} m above start", ceiling)
