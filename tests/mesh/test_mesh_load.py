@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from missionplan.geometry.decompose import decompose
 from missionplan.geometry.mesh import load_mesh
