@@ -134,7 +134,7 @@ def gas_station(tmp_path_factory):
 
     sc = load_scene("missions/gas_station.yaml")
     sc = dataclasses.replace(sc, camera=Camera(trigger=True, gimbal_pitch=None),
-                             vehicle=dataclasses.replace(sc.vehicle, hold_time=2.0), _prepared=sc._prepared)
+                             vehicle=dataclasses.replace(sc.vehicle, hold_time=2.0))
     m = from_plan(plan(sc))
     d = tmp_path_factory.mktemp("dji")
     write_qgc_plan(m, d / "g.plan")
