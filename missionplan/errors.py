@@ -13,6 +13,7 @@ __all__ = [
     "MissionFileError",
     "ExportError",
     "UnreachableError",
+    "CoverageError",
     "SafetyError",
     "LinkError",
     "MemoryLimitError",
@@ -84,6 +85,23 @@ class UnreachableError(MissionPlanError):
         if detail:
             text += f" ({detail})"
         super().__init__(text)
+
+
+class CoverageError(MissionPlanError):
+    """A valid ``coverage`` section whose ``goal`` no choice of viewpoints reaches.
+
+    Parameters
+    ----------
+    surfaces
+        Names (``"<obstacle>:<side>"``) of the surfaces left short, largest first.
+    """
+
+    exit_code = 1
+
+    def __init__(self, message: str, surfaces: list[str]) -> None:
+        self.surfaces = list(surfaces)
+        shown = ", ".join(self.surfaces[:8]) + (" ..." if len(self.surfaces) > 8 else "")
+        super().__init__(f"{message}; short: {shown}" if shown else message)
 
 
 class SafetyError(MissionPlanError):

@@ -46,6 +46,7 @@ __all__ = [
     "points_clearance_ok",
     "segments_clearance_ok",
     "segment_segment_distance",
+    "segments_meet",
 ]
 
 _TOL = 1e-9
@@ -291,6 +292,13 @@ def _clip_hits(P: np.ndarray, Q: np.ndarray, A: np.ndarray, b: np.ndarray) -> np
     lo = np.maximum(lo, 0.0)
     hi = np.minimum(hi, 1.0)
     return (lo <= hi) & ~parallel_out
+
+
+def segments_meet(P, Q, poly: Polytope) -> np.ndarray:
+    """Whether each segment P[i]-Q[i] meets the polytope (touching counts), by exact clipping."""
+    P = np.atleast_2d(np.asarray(P, float))
+    Q = np.atleast_2d(np.asarray(Q, float))
+    return _clip_hits(P, Q, poly.A, poly.b)
 
 
 def segment_distance(P, Q, poly: Polytope) -> np.ndarray:
