@@ -20,7 +20,10 @@ class PlanReport:
     ``points``, ``length``, ``time``, ``items``, ``reason``, ``file``) and
     ``sortie_choice`` (``method`` "split" or "vrp", both totals, the saving
     in percent, the limit the tour exceeds) are set only when the tour was
-    split into sorties.
+    split into sorties. ``coverage`` (``targets_m2``, ``coverable_m2``,
+    ``covered_m2``, ``fraction``, ``min_views``, ``viewpoints``, ``uncovered``:
+    see :class:`missionplan.coverage.CoverageResult`) only for a scene with a
+    ``coverage`` section.
     """
 
     scene: str
@@ -41,10 +44,11 @@ class PlanReport:
     outputs: list = field(default_factory=list)
     sorties: list | None = None
     sortie_choice: dict | None = None
+    coverage: dict | None = None
 
     def as_dict(self) -> dict:
         d = asdict(self)
-        for key in ("sorties", "sortie_choice"):  # absent when the tour is one mission
+        for key in ("sorties", "sortie_choice", "coverage"):  # absent when the tour is one mission / no coverage
             if d[key] is None:
                 del d[key]
         return d
@@ -61,7 +65,7 @@ class PlanReport:
             f"flight time    {self.flight_time_estimate:.0f} s estimated (max_speed, braking at stops, holds, climb, landing)",
             f"waypoints      {self.waypoints} ({self.mission_items} mission items)",
             "planning       "
-            + ", ".join(f"{k} {t[k]:.2f} s" for k in ("graph", "paths", "tsp", "bound", "total") if k in t),
+            + ", ".join(f"{k} {t[k]:.2f} s" for k in ("coverage", "graph", "paths", "tsp", "bound", "total") if k in t),
         ]
         if self.sorties:
             c = self.sortie_choice or {}
@@ -75,6 +79,12 @@ class PlanReport:
             for i, s in enumerate(self.sorties, start=1):
                 lines.append(f"  {i:<12} {s['points']} pts, {s['length']:.1f} m, {s['time']:.0f} s, {s['items']} items;"
                              f" ends: {s['reason']}")
+        if self.coverage is not None:
+            c = self.coverage
+            short = ", ".join(f"{u['surface']} {u['m2']:.2f} m2" for u in c["uncovered"][:4])
+            lines.append(f"coverage       {100 * c['fraction']:.2f} % of {c['coverable_m2']:.1f} m2 coverable "
+                         f"({c['targets_m2']:.1f} m2 targets) with {c['min_views']}+ views, {c['viewpoints']} viewpoints"
+                         + (f"; uncovered: {short}" + (" ..." if len(c["uncovered"]) > 4 else "") if short else ""))
         lines += [f"wrote          {o}" for o in self.outputs]
         return "\n".join(lines)
 
@@ -112,4 +122,5 @@ def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie
         outputs=[str(o) for o in outputs],
         sorties=None if sorties is None else [dict(s) for s in sorties],
         sortie_choice=None if sortie_choice is None else dict(sortie_choice),
+        coverage=None if getattr(plan, "coverage", None) is None else plan.coverage.as_dict(),
     )

@@ -221,6 +221,7 @@ def build(
             sc = dataclasses.replace(sc, planner=params)
         show = (lambda msg: stderr.print(f"[dim]{msg}[/dim]")) if (stderr.is_terminal and not json_out) else None
         p = plan(sc, method="flat" if flat else "hierarchical", observer=show)
+        sc = p.scene  # with the generated viewpoints, when the scene asks for coverage
         mission = from_plan(p)
         outputs = []
         from ..export.dialects import dialect_items

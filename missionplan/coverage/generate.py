@@ -102,5 +102,8 @@ def with_viewpoints(scene, viewpoints: Viewpoints):
     pitch = np.r_[pitch, viewpoints.pitch]
     for a in (points, yaw, pitch):
         a.flags.writeable = False
-    return dataclasses.replace(scene, points=points, yaw=yaw, pitch=pitch,
-                               point_names=tuple(scene.point_names) + viewpoints.names, _prepared=scene._prepared)
+    if not len(points):
+        raise CoverageError("coverage: no viewpoint is needed and the scene lists no inspection point; "
+                            "nothing to fly", [])
+    return dataclasses.replace(scene, points=points, yaw=yaw, pitch=pitch, generated=viewpoints,
+                               point_names=tuple(scene.point_names) + viewpoints.names)

@@ -1,8 +1,8 @@
 """Surface samples: points on the faces of the target obstacles, each with a normal and an area.
 
 Convex obstacles: each face plane (its coplanar surface triangles together)
-gets a square grid of spacing ``resolution`` in the plane; grid points
-inside the face are samples, and the face's area is shared equally among
+gets a grid of cells at most ``resolution`` wide tiling the face's box in
+the plane; the cell centres inside the face are samples, and the face's area is shared equally among
 them, so the sample areas add up to the face area exactly. A face too small
 for a grid point gets one sample at its centroid. Mesh obstacles
 (``obstacle.mesh`` with ``vertices``, ``faces``): the same per triangle,
@@ -105,11 +105,11 @@ def _grid_in_face(tri: np.ndarray, normal: np.ndarray, res: float) -> np.ndarray
     origin = tri[0, 0]
     uv = np.stack([(tri - origin) @ u, (tri - origin) @ w], axis=-1)  # (t, 3, 2)
     lo, hi = uv.reshape(-1, 2).min(axis=0), uv.reshape(-1, 2).max(axis=0)
-    nu = max(int(np.floor((hi[0] - lo[0]) / res)), 0) + 1
-    nw = max(int(np.floor((hi[1] - lo[1]) / res)), 0) + 1
-    # Cell centres, the grid centred on the face's box so both borders get the same margin.
-    gu = lo[0] + 0.5 * (hi[0] - lo[0] - (nu - 1) * res) + res * np.arange(nu)
-    gw = lo[1] + 0.5 * (hi[1] - lo[1] - (nw - 1) * res) + res * np.arange(nw)
+    # Cells of at most ``res`` tiling the face's box exactly; their centres inside the face are samples.
+    nu = max(1, int(np.ceil((hi[0] - lo[0]) / res - 1e-9)))
+    nw = max(1, int(np.ceil((hi[1] - lo[1]) / res - 1e-9)))
+    gu = lo[0] + (np.arange(nu) + 0.5) * (hi[0] - lo[0]) / nu
+    gw = lo[1] + (np.arange(nw) + 0.5) * (hi[1] - lo[1]) / nw
     g = np.stack(np.meshgrid(gu, gw, indexing="ij"), axis=-1).reshape(-1, 2)
     inside = np.zeros(len(g), bool)
     for a, b, c in uv:

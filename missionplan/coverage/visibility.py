@@ -31,6 +31,7 @@ from scipy.spatial import cKDTree
 
 from ..geometry.polytope import points_clearance_ok
 from .occlusion import Occluders, occluders
+from .spec import DEFAULT_HFOV, DEFAULT_VFOV
 
 __all__ = ["ViewModel", "view_model", "camera_axes", "aim", "free_positions", "seen_pairs", "probe", "cone_rays",
            "PITCH_RANGE", "FREE_MARGIN"]
@@ -67,8 +68,8 @@ class ViewModel:
 def view_model(scene, spec) -> ViewModel:
     """Prepare the rules of :mod:`missionplan.coverage.visibility` for ``scene`` and ``spec``."""
     cam = scene.camera
-    hfov = getattr(cam, "hfov", None) or 70.0
-    vfov = getattr(cam, "vfov", None) or 52.0
+    hfov = getattr(cam, "hfov", DEFAULT_HFOV)
+    vfov = getattr(cam, "vfov", DEFAULT_VFOV)
     fixed = None if cam is None else cam.gimbal_pitch
     lo, hi = PITCH_RANGE if fixed is None else (float(fixed), float(fixed))
     floor = -np.inf if scene.ground is None else scene.ground + scene.vehicle.clearance

@@ -22,8 +22,9 @@ def gimbal_pitch_for(mission, scene) -> np.ndarray | None:
     With ``camera.gimbal_pitch`` a number, that number at every stop; with
     ``auto`` (``None``), the elevation angle from the stop to the nearest
     point of any obstacle, clipped to the scene format's range [-90, 30]
-    (0 when the scene has no obstacle). NaN at transit waypoints. ``None``
-    when the scene has no ``camera`` section.
+    (0 when the scene has no obstacle). A point carrying its own pitch
+    (``scene.pitch``: generated coverage viewpoints) keeps it. NaN at
+    transit waypoints. ``None`` when the scene has no ``camera`` section.
 
     Examples
     --------
@@ -46,15 +47,20 @@ def gimbal_pitch_for(mission, scene) -> np.ndarray | None:
         return out
     if cam.gimbal_pitch is not None:
         out[idx] = float(cam.gimbal_pitch)
-        return out
-    if not scene.obstacles:
+    elif not scene.obstacles:
         out[idx] = 0.0
-        return out
-    target = nearest_surface(scene, x[idx])[0]
-    v = target - x[idx]
-    horiz = np.hypot(v[:, 0], v[:, 1])
-    pitch = np.degrees(np.arctan2(v[:, 2], horiz))
-    out[idx] = np.clip(pitch, -90.0, 30.0)
+    else:
+        target = nearest_surface(scene, x[idx])[0]
+        v = target - x[idx]
+        horiz = np.hypot(v[:, 0], v[:, 1])
+        pitch = np.degrees(np.arctan2(v[:, 2], horiz))
+        out[idx] = np.clip(pitch, -90.0, 30.0)
+    own = getattr(scene, "pitch", None)
+    point = getattr(mission, "point", None)
+    if own is not None and point is not None:
+        p = np.asarray(point, int)[idx]
+        mine = np.where(p >= 0, np.asarray(own, float)[np.maximum(p, 0)], np.nan)
+        out[idx] = np.where(np.isfinite(mine), mine, out[idx])
     return out
 
 

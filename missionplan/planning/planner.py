@@ -28,6 +28,7 @@ from typing import Callable
 import numpy as np
 
 from .bound import held_karp_bound
+from ..coverage.generate import generate_viewpoints, with_viewpoints
 from .cost import global_weights
 from .hierarchy import (NEAR_RADII, REFINE_WINDOW, global_stage, ring_path, visiting_order, zone_stage)
 from .legs import LegPlanner, Legs, RoadmapView
@@ -84,7 +85,11 @@ class Plan:
         Seconds per phase: ``graph`` (sampling, collision checks, graph),
         ``paths`` (shortest paths and smoothing), ``tsp`` (LKH), ``bound``
         (the Euclidean tour, the refinement's warm start, and the Held-Karp
-        bound), ``total`` (all of it, wall clock).
+        bound), ``coverage`` (viewpoint generation, coverage scenes only),
+        ``total`` (all of it, wall clock).
+    coverage : CoverageResult or None
+        With a ``coverage`` scene section: the coverage of the generated
+        viewpoints (``scene`` then holds them as points ``cov-<k>``).
     """
 
     scene: object
@@ -100,6 +105,7 @@ class Plan:
     legs: object = field(default=None, repr=False)
     euclidean_tour: float = float("nan")
     bound_method: str = ""
+    coverage: object = None
 
     @property
     def ratio(self) -> float:
@@ -134,6 +140,10 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     say = observer or (lambda msg: None)
     started = time.perf_counter()
     clock = Clock()
+    if scene.coverage is not None and scene.generated is None:
+        say("coverage viewpoints")
+        scene = with_viewpoints(scene, generate_viewpoints(scene))
+        clock.t["coverage"] = time.perf_counter() - started
     zones = partition(scene)
     seeds = np.random.SeedSequence(scene.planner.seed).spawn(len(zones) + 1)
     t = time.perf_counter()
@@ -159,7 +169,8 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     return Plan(scene=scene, method=method, order=order, path=path, path_point=labels, zones=zones,
                 roadmaps=tuple(views), length=polyline_length(path) + climb,
                 lower_bound=bound.value + climb, timings=timings, legs=legplanner, euclidean_tour=euclid + climb,
-                bound_method=bound.method)
+                bound_method=bound.method,
+                coverage=None if scene.generated is None else scene.generated.coverage)
 
 
 def _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run):

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..coverage.spec import DEFAULT_HFOV, DEFAULT_VFOV, CoverageSpec
 from ..geometry.mesh import MeshSource
 from ..geometry.polytope import ObstacleSet, Polytope
 
@@ -61,12 +62,15 @@ class Camera:
     ``gimbal_pitch`` is degrees (0 level, -90 down), or ``None`` for
     ``auto``: aim at the nearest obstacle point. ``protocol`` is
     ``"gimbal_manager"`` (MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW) or ``"mount"``
-    (MAV_CMD_DO_MOUNT_CONTROL).
+    (MAV_CMD_DO_MOUNT_CONTROL). ``hfov`` / ``vfov``: horizontal and vertical
+    field of view, degrees in (0, 180); only ``coverage`` uses them.
     """
 
     trigger: bool = True
     gimbal_pitch: float | None = None
     protocol: str = "gimbal_manager"
+    hfov: float = DEFAULT_HFOV
+    vfov: float = DEFAULT_VFOV
 
 
 @dataclass(frozen=True)
@@ -152,6 +156,14 @@ class Scene:
     mesh_fields : tuple of MeshField
         Each mesh obstacle as given: its triangles, its decomposition
         (parts, enlargement, time, cached or not) and ``concavity``.
+    coverage : CoverageSpec or None
+        The ``coverage`` section (see :mod:`missionplan.coverage`).
+    pitch : (k,) float or None
+        Gimbal pitch in degrees for each point, NaN where unset; set only on
+        generated viewpoints (``None``: no point carries one).
+    generated : Viewpoints or None
+        The viewpoints generated from ``coverage``, once they are among the
+        points (:func:`missionplan.coverage.with_viewpoints`).
     obstacle_set : ObstacleSet
         All obstacles, prepared for bulk clearance queries: derived from
         ``obstacles`` when the scene is made (also by ``dataclasses.replace``).
@@ -171,6 +183,9 @@ class Scene:
     geofence: Geofence | None = None
     source: str = "<mapping>"
     mesh_fields: tuple = ()
+    coverage: CoverageSpec | None = None
+    pitch: np.ndarray | None = None
+    generated: object = None
     #: All obstacles, prepared for bulk clearance queries: derived from ``obstacles``
     #: when the scene is made (also by ``dataclasses.replace``), never changed after.
     obstacle_set: ObstacleSet = field(init=False, repr=False, compare=False)

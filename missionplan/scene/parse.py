@@ -18,6 +18,7 @@ from ..errors import SceneError
 from ..geometry import polytope as poly
 from ..geometry.polytope import ObstacleSet, Polytope
 from .._scene_mesh import check_mesh_clearance, mesh_obstacle
+from ..coverage.spec import RESERVED_PREFIX, CoverageSpec, parse_coverage, parse_fov
 from .checks import check_ceiling, check_clearance, check_ground, check_takeoff
 from .model import LIMITS, Camera, Geofence, Obstacle, Origin, PlannerParams, Scene, Vehicle, takeoff_height
 
@@ -56,6 +57,7 @@ _TOP_KEYS = (
     "planner",
     "camera",
     "geofence",
+    "coverage",
 )
 
 
@@ -107,6 +109,7 @@ def parse_scene(mapping, *, source: str = "<mapping>", mesh_cache: bool = True) 
     ground = P.number(top["ground"], "ground") if top.get("ground") is not None else None
     points, yaw, point_names = _points(raw_points)
     obstacles, mesh_fields = _obstacles(raw_obstacles, source, mesh_cache)
+    coverage = _coverage(top, camera, obstacles, vehicle.clearance, point_names)
     _check_rules(obstacles, mesh_fields, start, points, ground, vehicle.clearance, geofence)
     for array in (start, points, yaw):
         array.flags.writeable = False
@@ -125,6 +128,7 @@ def parse_scene(mapping, *, source: str = "<mapping>", mesh_cache: bool = True) 
         geofence=geofence,
         source=source,
         mesh_fields=tuple(mesh_fields),
+        coverage=coverage,
     )
 
 
@@ -132,12 +136,27 @@ def _sized_lists(top: dict) -> tuple[list, list]:
     """The obstacle and point lists, sizes checked first: an absurd scene is refused before any work on it."""
     raw_obstacles = top.get("obstacles")
     raw_obstacles = [] if raw_obstacles is None else P.sized_list(raw_obstacles, "obstacles", limit=LIMITS["obstacles"])
-    raw_points = P.sized_list(
-        P.require(top, "inspection_points", ""), "inspection_points", limit=LIMITS["inspection_points"]
-    )
-    if not raw_points:
-        raise SceneError("inspection_points", "must list at least one point", raw_points)
+    wants_coverage = "coverage" in top  # then the points may be left to the generated viewpoints
+    raw_points = top.get("inspection_points") if wants_coverage else P.require(top, "inspection_points", "")
+    raw_points = [] if raw_points is None else P.sized_list(raw_points, "inspection_points",
+                                                            limit=LIMITS["inspection_points"])
+    if not raw_points and not wants_coverage:
+        raise SceneError("inspection_points", "must list at least one point (or give a coverage section)", raw_points)
     return raw_obstacles, raw_points
+
+
+def _coverage(top: dict, camera, obstacles, clearance: float, point_names) -> CoverageSpec | None:
+    """The ``coverage`` section; it needs ``camera``, and keeps the ``cov-`` names for its viewpoints."""
+    if "coverage" not in top:
+        return None
+    if camera is None:
+        raise SceneError("camera", "is required with coverage (hfov, vfov and the gimbal)")
+    spec = parse_coverage(top["coverage"], obstacles, clearance)
+    for i, name in enumerate(point_names):
+        if name.startswith(RESERVED_PREFIX):
+            raise SceneError(f"inspection_points[{i}].name", f"names starting {RESERVED_PREFIX!r} are kept for "
+                             "generated viewpoints when the scene has a coverage section", name)
+    return spec
 
 
 def _name(top: dict, source: str) -> str:
@@ -209,8 +228,8 @@ def _planner(raw) -> PlannerParams:
 
 def _camera(raw) -> Camera:
     c = P.mapping(raw, "camera")
-    P.check_keys(c, ("trigger", "gimbal_pitch", "protocol"), "camera")
-    kw: dict = {}
+    P.check_keys(c, ("trigger", "gimbal_pitch", "protocol", "hfov", "vfov"), "camera")
+    kw: dict = {"hfov": parse_fov(c, "hfov", Camera.hfov), "vfov": parse_fov(c, "vfov", Camera.vfov)}
     if "trigger" in c:
         kw["trigger"] = P.boolean(c["trigger"], "camera.trigger")
     if "gimbal_pitch" in c and c["gimbal_pitch"] != "auto":
