@@ -1,4 +1,4 @@
-"""Command line: ``missionplan build | fly | upload | sitl | show | check``.
+"""Command line: ``missionplan build | fly | upload | sitl | show | check | coverage``.
 
 Each command lives in its own module and registers itself on :data:`app`
 when imported; the commands parse, call the library, print, and exit.
@@ -6,7 +6,7 @@ when imported; the commands parse, call the library, print, and exit.
 
 from __future__ import annotations
 
-from . import build, check, fly, show, sitl_cmd, upload  # noqa: F401  (register the commands)
+from . import build, check, coverage, fly, show, sitl_cmd, upload  # noqa: F401  (register the commands)
 from .app import app
 
 __all__ = ["app", "main"]

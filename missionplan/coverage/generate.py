@@ -52,7 +52,7 @@ def _candidates(prep, tree):
     count = np.bincount(si, minlength=len(samples))
     needy = np.flatnonzero(prep.coverable & (count < mv))
     if len(needy):
-        _, (ws, wc, wy, wp) = probe(model, samples, needy, want=mv)
+        _, (_, wc, wy, wp) = probe(model, samples, needy, want=mv)
         if len(wc):
             wci, wsi = seen_pairs(model, samples, wc, wy, wp, tree=tree)
             ci = np.r_[ci, wci + len(cams)]

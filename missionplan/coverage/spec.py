@@ -15,7 +15,7 @@ import numpy as np
 from .. import _scene_parse as P
 from ..errors import SceneError
 
-__all__ = ["CoverageSpec", "parse_coverage", "parse_fov", "MAX_SAMPLES", "DEFAULT_HFOV", "DEFAULT_VFOV",
+__all__ = ["CoverageSpec", "parse_coverage", "target_name", "parse_fov", "MAX_SAMPLES", "DEFAULT_HFOV", "DEFAULT_VFOV",
            "surface_area", "RESERVED_PREFIX"]
 
 #: Largest number of surface samples a scene may ask for (area / resolution^2).
@@ -72,16 +72,25 @@ def parse_fov(raw: dict, key: str, default: float) -> float:
 
 def surface_area(obstacles) -> float:
     """Total surface area of the obstacles, m^2 (triangles of each polytope or mesh)."""
-    total = 0.0
+    total, seen = 0.0, set()
     for o in obstacles:
         mesh = getattr(o, "mesh", None)
         if mesh is not None:
+            if id(mesh) in seen:  # the convex parts of one mesh share it
+                continue
+            seen.add(id(mesh))
             v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, int)
         else:
             v, f = o.polytope.vertices, o.polytope.triangles
         t = v[f]
         total += 0.5 * float(np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
     return total
+
+
+def target_name(obstacle) -> str:
+    """The name ``coverage.targets`` knows an obstacle by: a mesh's own name for each of its convex parts."""
+    mesh = getattr(obstacle, "mesh", None)
+    return obstacle.name if mesh is None else str(getattr(mesh, "name", obstacle.name))
 
 
 def parse_coverage(raw, obstacles, clearance: float) -> CoverageSpec:
@@ -98,7 +107,7 @@ def parse_coverage(raw, obstacles, clearance: float) -> CoverageSpec:
     """
     c = P.mapping(raw, "coverage", optional=True)
     P.check_keys(c, _KEYS, "coverage")
-    names = [o.name for o in obstacles]
+    names = list(dict.fromkeys(target_name(o) for o in obstacles))
     targets = _targets(c.get("targets", "all"), names)
     kw: dict = {"targets": targets}
     if "distance" in c:
@@ -121,7 +130,7 @@ def parse_coverage(raw, obstacles, clearance: float) -> CoverageSpec:
     if "resolution" in c:
         kw["resolution"] = P.number(c["resolution"], "coverage.resolution", positive=True)
     spec = CoverageSpec(**kw)
-    chosen = [o for o in obstacles if o.name in set(targets)]
+    chosen = [o for o in obstacles if target_name(o) in set(targets)]
     estimate = surface_area(chosen) / spec.resolution**2
     if estimate > MAX_SAMPLES:
         raise SceneError("coverage.resolution", f"gives about {math.ceil(estimate)} surface samples, more than the "

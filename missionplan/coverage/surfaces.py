@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .spec import target_name
+
 __all__ = ["SurfaceSamples", "sample_surfaces", "side_label", "target_surfaces"]
 
 _ON_GROUND = 1e-6
@@ -85,8 +87,11 @@ def target_surfaces(obstacle):
         v = np.asarray(mesh.vertices, float)
         f = np.asarray(mesh.faces, int)
         n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-        if getattr(mesh, "watertight", False) and np.einsum("ij,ij->", v[f[:, 0]], n) < 0:
-            f, n = f[:, ::-1], -n  # wound inward: the signed volume is negative
+        if getattr(mesh, "watertight", False):
+            if np.einsum("ij,ij->", v[f[:, 0]], n) < 0:
+                f, n = f[:, ::-1], -n  # wound inward: the signed volume is negative
+        else:  # an open shell: both sides are surfaces
+            f, n = np.vstack([f, f[:, ::-1]]), np.vstack([n, -n])
         n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
         return v, f, np.arange(len(f)), n
     p = obstacle.polytope
@@ -155,11 +160,12 @@ def sample_surfaces(scene, spec) -> SurfaceSamples:
     """Samples of the surfaces of ``spec.targets`` at ``spec.resolution`` (see the module docstring)."""
     res = float(spec.resolution)
     wanted = set(spec.targets)
+
     pts, nrm, area, lab, faces = [], [], [], [], []
     seen_meshes: set = set()
     offset = 0
     for k, obs in enumerate(scene.obstacles):
-        if obs.name not in wanted:
+        if target_name(obs) not in wanted:
             continue
         mesh = getattr(obs, "mesh", None)
         if mesh is not None:  # convex parts of one mesh share it: sample the triangles once
@@ -176,7 +182,7 @@ def sample_surfaces(scene, spec) -> SurfaceSamples:
         pts.append(x[keep])
         nrm.append(n[keep])
         area.append(a[keep])
-        lab.extend(f"{obs.name}:{s}" for s in side[keep])
+        lab.extend(f"{target_name(obs)}:{s}" for s in side[keep])
     if not pts:
         z = np.zeros((0, 3))
         return SurfaceSamples(z, z.copy(), np.zeros(0), np.zeros(0, int), (), np.zeros(0, int))

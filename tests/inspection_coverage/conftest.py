@@ -35,3 +35,9 @@ import pytest  # noqa: E402
 def make_scene():
     """:func:`scene`: the box scene with changes."""
     return scene
+
+
+@pytest.fixture()
+def box_mapping() -> dict:
+    """The box scene as a mapping (a fresh copy)."""
+    return copy.deepcopy(BOX)
