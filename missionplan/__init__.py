@@ -9,10 +9,21 @@ from .errors import MissionFileError as MissionFileError
 from .errors import MissionPlanError as MissionPlanError
 from .errors import SceneError as SceneError
 from .errors import UnreachableError as UnreachableError
-from .mission import Mission as Mission
-from .scene import Scene as Scene
-from .scene import load_scene as load_scene
-from .scene import parse_scene as parse_scene
+
+# Mission and the scene loader pull in numpy and scipy; they load on first
+# use, so ``missionplan --help`` and the light commands start fast.
+_LAZY = {"Mission": ".mission", "Scene": ".scene", "load_scene": ".scene", "parse_scene": ".scene"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "__version__",

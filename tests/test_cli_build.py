@@ -98,3 +98,12 @@ def test_same_scene_and_seed_give_byte_identical_plan(tmp_path):
         assert _build(TINY, "-o", out, "--seed", seed).exit_code == 0
     assert a.read_bytes() == b.read_bytes()
     assert a.read_bytes() != c.read_bytes()
+
+
+def test_workers_give_the_same_bytes_and_quiet_json_is_clean(tmp_path):
+    a, b = tmp_path / "a.plan", tmp_path / "b.plan"
+    assert _build(TINY, "-o", a, "--workers", "1").exit_code == 0
+    r = _build(TINY, "-o", b, "--workers", "2", "--quiet", "--json")
+    assert r.exit_code == 0, r.output + r.stderr
+    assert a.read_bytes() == b.read_bytes()
+    assert json.loads(r.stdout)["tour_length"] > 0  # stdout is exactly one JSON object

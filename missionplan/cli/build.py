@@ -13,6 +13,7 @@ import typer
 
 from ..errors import ExportError
 from .app import app, fail_cleanly, stderr, stdout
+from .progress import build_progress
 
 
 class Method(str, Enum):
@@ -182,6 +183,9 @@ def build(
     json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON object on stdout.", rich_help_panel="Output")] = False,
     autopilot: Annotated[Optional[str], typer.Option("--autopilot", help="MAVLink dialect of .plan / .waypoints: px4 or ardupilot (default: the scene's vehicle.autopilot, else px4).", rich_help_panel="Output")] = None,
     dji_drone: Annotated[str, typer.Option("--dji-drone", help="Aircraft of a .kmz: M30, M30T, M3E, M3T, M350 or M300.", rich_help_panel="Output")] = "M3E",
+    workers: Annotated[Optional[int], typer.Option("--workers", min=1, help="Processes planning the zones (default: the cores; 1: in-process). Same mission for any value.", rich_help_panel="Scale")] = None,
+    scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="Plan the zones on a Dask distributed cluster at this address (tcp://host:8786; needs missionplan[dask]).", rich_help_panel="Scale")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display on stderr.", rich_help_panel="Output")] = False,
 ) -> None:
     """Plan the inspection tour of SCENE and write it as a mission.
 
@@ -219,8 +223,9 @@ def build(
             params = dataclasses.replace(params, refine=False)
         if params is not sc.planner:
             sc = dataclasses.replace(sc, planner=params)
-        show = (lambda msg: stderr.print(f"[dim]{msg}[/dim]")) if (stderr.is_terminal and not json_out) else None
-        p = plan(sc, method="flat" if flat else "hierarchical", observer=show)
+        with build_progress(stderr, stderr.is_terminal and not quiet) as (observer, progress):
+            p = plan(sc, method="flat" if flat else "hierarchical", observer=observer, progress=progress,
+                     workers=workers, scheduler=scheduler)
         sc = p.scene  # with the generated viewpoints, when the scene asks for coverage
         mission = from_plan(p)
         outputs = []

@@ -98,7 +98,7 @@ class NearClosure:
             part = srcs[order[c : c + step]]
             reach = float(need[order[c : c + step]].max())
             reach = reach * (1 + 1e-9) + 1e-9 if np.isfinite(reach) else np.inf
-            _, pred = dijkstra(self.graph, directed=False, indices=self.terminals[part], return_predecessors=True,
+            _, pred = dijkstra(self.graph, directed=True, indices=self.terminals[part], return_predecessors=True,
                                limit=reach)
             for row, s in enumerate(part.tolist()):
                 for k in by_src[s]:
@@ -119,7 +119,7 @@ def near_closure(graph, terminals, points, limit: float, sources=None, on_chunk=
     rows, cols, vals = [], [], []
     for c in range(0, len(src), step):
         part = src[c : c + step]
-        d = dijkstra(graph, directed=False, indices=terminals[part], limit=limit)[:, terminals]
+        d = dijkstra(graph, directed=True, indices=terminals[part], limit=limit)[:, terminals]
         r, k = np.nonzero(np.isfinite(d))
         rows.append(part[r].astype(np.int32))
         cols.append(k.astype(np.int32))

@@ -84,7 +84,7 @@ def shortest_path_closure(roadmap: Roadmap, terminals=None, *, limit: float = np
     """
     term = np.arange(roadmap.n_terminals) if terminals is None else np.asarray(terminals)
     graph = roadmap.graph
-    dist, pred = dijkstra(graph, directed=False, indices=term, return_predecessors=True, limit=limit)
+    dist, pred = dijkstra(graph, directed=True, indices=term, return_predecessors=True, limit=limit)  # graph is symmetric
     if np.isinf(limit):
         return Closure(terminals=term, length=dist[:, term], predecessors=pred)
     return Closure(terminals=term, length=dist[:, term], predecessors=pred, limit=float(limit), graph=graph,

@@ -10,6 +10,7 @@ exact test over all candidates); the weight is the length (eq. 11).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,9 +49,9 @@ class Roadmap:
     length: np.ndarray
     candidates: int = 0
 
-    @property
+    @functools.cached_property
     def graph(self) -> csr_matrix:
-        """Symmetric sparse adjacency with edge lengths as weights."""
+        """Symmetric sparse adjacency with edge lengths as weights (built once; searches may pass ``directed=True``)."""
         n = len(self.nodes)
         i, j = self.edges[:, 0], self.edges[:, 1]
         w = np.maximum(self.length, 1e-12)

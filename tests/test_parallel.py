@@ -1,0 +1,116 @@
+"""Zones in parallel: the same mission bytes in-process, in local processes and on a Dask cluster;
+large-scene mode (sparse searches) stays clear and complete; memory is checked before allocating;
+Ctrl-C stops a build cleanly."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from missionplan import examples
+from missionplan.errors import MemoryLimitError
+from missionplan.export import write_qgc_plan
+from missionplan.mission import from_plan
+from missionplan.planning import nearpaths
+from missionplan.planning.planner import plan
+from missionplan.scene import parse_scene
+from missionplan.verify.legs import assert_mission_clear, assert_visits_once
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _grid(columns=3, rows=2, points=6, samples=150):
+    raw = examples.pylon_grid(columns, rows, points_per_pylon=points)
+    raw["planner"].update(intermediate_points=samples, global_intermediate_points=300)
+    return raw
+
+
+def _plan_bytes(p, path) -> bytes:
+    write_qgc_plan(from_plan(p), path)
+    return path.read_bytes()
+
+
+def test_workers_and_dask_give_the_same_bytes(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    scene = parse_scene(_grid())
+    one = _plan_bytes(plan(scene, workers=1), tmp_path / "one.plan")
+    two = _plan_bytes(plan(scene, workers=2), tmp_path / "two.plan")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        seen = []
+        p = plan(scene, scheduler=cluster.scheduler_address, progress=lambda *a: seen.append(a))
+        dask = _plan_bytes(p, tmp_path / "dask.plan")
+    assert one == two == dask
+    assert seen[-1] == ("zones", 6, 6)  # every zone reported
+
+
+def test_large_scene_mode_is_complete_and_clear(monkeypatch):
+    """Sparse searches (windows of 12, searches cut at one edge radius) on a small grid, checked with fcl."""
+    import missionplan.planning.hierarchy as hierarchy
+
+    monkeypatch.setattr(hierarchy, "REFINE_WINDOW", 12)
+    monkeypatch.setattr(hierarchy, "NEAR_RADII", 1.0)
+    scene = parse_scene(_grid())
+    p = plan(scene)
+    assert isinstance(p.legs.closure, nearpaths.NearClosure)
+    n_terms = len(scene.points) + 1
+    assert p.legs.closure.near.nnz < n_terms * n_terms  # not every pair was searched
+    mission = from_plan(p)
+    assert_visits_once(mission, scene)
+    assert_mission_clear(mission, scene)
+    assert p.length >= p.lower_bound - 1e-6
+
+
+def test_stand_in_lengths_never_exceed_the_roadmap(monkeypatch):
+    """Beyond the limit a pair's stand-in is at most its true roadmap length (an independent full Dijkstra)."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from missionplan.planning.roadmap import build_roadmap
+
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(0, 30, (60, 3))
+    scene = parse_scene(_grid(2, 1, 3))
+    rm = build_roadmap("t", pts[:10], pts[10:], 9.0, scene.obstacle_set, 0.0)
+    near = nearpaths.near_closure(rm.graph, np.arange(10), pts[:10], 12.0)
+    full = dijkstra(rm.graph, directed=False, indices=np.arange(10))[:, :10]
+    got = near.block(np.arange(10))
+    known = full <= 12.0
+    assert np.allclose(got[known], full[known])
+    assert np.all(got[~known] <= full[~known] + 1e-9)
+    a, b = np.nonzero(np.isfinite(full) & ~known)
+    for (x, y), c in zip(zip(a, b), near.chains(list(zip(a.tolist(), b.tolist())))):
+        assert c[0] == x and c[-1] == y
+        assert np.isclose(np.linalg.norm(np.diff(pts[c], axis=0), axis=1).sum(), full[x, y])
+
+
+def test_memory_estimate_fails_before_allocating(monkeypatch):
+    import missionplan.planning.hierarchy as hierarchy
+
+    monkeypatch.setattr(hierarchy, "REFINE_WINDOW", 12)
+    monkeypatch.setattr(nearpaths, "available_memory", lambda: 1e6)
+    with pytest.raises(MemoryLimitError, match="planner.global_edge_radius"):
+        plan(parse_scene(_grid()))
+
+
+def test_ctrl_c_stops_cleanly(tmp_path):
+    """SIGINT during planning: exit 130, no traceback, nothing written."""
+    raw = examples.pylon_grid(8, 6)
+    scene = tmp_path / "big.yaml"
+    scene.write_text(yaml.safe_dump(raw))
+    out = tmp_path / "big.plan"
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    proc = subprocess.Popen([sys.executable, "-m", "missionplan", "build", str(scene), "-o", str(out), "--workers", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+    time.sleep(4.0)
+    assert proc.poll() is None, "the build ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "Traceback" not in err and "interrupted" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.yaml"]
