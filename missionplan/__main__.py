@@ -1,5 +1,8 @@
 """``python -m missionplan``: the command line."""
 
-from .cli import main
+try:
+    from .cli import main
+except KeyboardInterrupt:  # Ctrl-C while starting up: no traceback
+    raise SystemExit(130) from None
 
 main()

@@ -111,6 +111,6 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     assert proc.poll() is None, "the build ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130
-    assert "Traceback" not in err and "interrupted" in err
+    assert proc.returncode == 130, err[-1500:]
+    assert "Traceback" not in err and "interrupted" in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.yaml"]

@@ -13,5 +13,11 @@ __all__ = ["app", "main"]
 
 
 def main() -> None:
-    """Console entry point."""
-    app()
+    """Console entry point (Ctrl-C before a command's own handling: exit 130, no traceback)."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        import sys
+
+        sys.stderr.write("interrupted\n")
+        raise SystemExit(130) from None

@@ -41,6 +41,11 @@ def fail_cleanly():
     except KeyboardInterrupt:
         stderr.print("interrupted", markup=False)
         raise typer.Exit(130) from None
+    except SystemError as exc:  # Ctrl-C inside a numba kernel surfaces as "returned a result with an exception set"
+        if not isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+            raise
+        stderr.print("interrupted", markup=False)
+        raise typer.Exit(130) from None
 
 
 def version_callback(value: bool) -> None:
