@@ -114,3 +114,31 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     assert proc.returncode == 130, err[-1500:]
     assert "Traceback" not in err and "interrupted" in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.yaml"]
+
+
+def test_roadmap_memory_estimate_names_the_knob(monkeypatch):
+    from missionplan.planning import stages
+
+    monkeypatch.setattr(stages, "CHECK_FROM", 0)
+    monkeypatch.setattr(nearpaths, "available_memory", lambda: 1e6)
+    with pytest.raises(MemoryLimitError, match="planner.intermediate_points") as info:
+        plan(parse_scene(_grid()))
+    assert info.value.exit_code == 1 and info.value.estimate > 1e6
+
+
+def test_cli_memory_error_is_one_line_exit_1(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from missionplan.cli import app
+    from missionplan.planning import stages
+
+    monkeypatch.setattr(stages, "CHECK_FROM", 0)
+    monkeypatch.setattr(nearpaths, "available_memory", lambda: 1e6)
+    scene = tmp_path / "g.yaml"
+    scene.write_text(yaml.safe_dump(_grid()))
+    out = tmp_path / "g.plan"
+    r = CliRunner().invoke(app, ["build", str(scene), "-o", str(out), "--workers", "1"])
+    assert r.exit_code == 1
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "GB" in lines[0] and "lower planner." in lines[0], r.stderr
+    assert not out.exists()

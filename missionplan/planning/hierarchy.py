@@ -84,12 +84,16 @@ def plan_zone(scene, zone, seed, solver=None) -> ZoneResult:
     t = time.perf_counter()
     order = hamiltonian_path(weights, solver=solver)
     clock.add("tsp", t)
-    return ZoneResult(RoadmapView(zone.label, rm.nodes, rm.edges, rm.n_terminals), legs, order, weights, clock.t)
+    view = RoadmapView(zone.label, rm.nodes, rm.edges.astype(np.int32), rm.n_terminals)  # int32: half the memory
+    return ZoneResult(view, legs, order, weights, clock.t)
 
 
-def zone_stage(scene, zones, seeds, clock: Clock, solver, run):
-    """Every zone's :func:`plan_zone` through ``run`` (an executor's map), merged in zone order."""
-    results = run(plan_zone, scene, zones, seeds, solver)
+def zone_stage(scene, zones, seeds, clock: Clock, solver, run, tick=None):
+    """Every zone's :func:`plan_zone` through ``run`` (an executor's map), merged in zone order.
+
+    The zones' phase times are added up (CPU seconds when zones run in parallel).
+    """
+    results = run(plan_zone, scene, [(zone, seed, solver) for zone, seed in zip(zones, seeds)], tick)
     for r in results:
         clock.merge(r.timings)
     return results
@@ -213,7 +217,7 @@ def _dense_weights(scene, zones, results, D) -> np.ndarray:
     return D
 
 
-def visiting_order(scene, weights: Weights, units, euclid_ring, solver, say) -> np.ndarray:
+def visiting_order(scene, weights: Weights, units, euclid_ring, solver, say, run=None) -> np.ndarray:
     """The ring of terminals to fly: the unit tour, or with ``refine`` the best of three orders.
 
     The paper's variant (``refine: false``): each zone's Hamiltonian path
@@ -241,7 +245,7 @@ def visiting_order(scene, weights: Weights, units, euclid_ring, solver, say) -> 
         candidates.append(euclid_ring)
     best = min(candidates, key=weights.ring_cost)
     say("refining the visiting order")
-    candidates.append(_reorder(weights, best, solver))
+    candidates.append(_reorder(weights, best, solver, run))
     return min(candidates, key=weights.ring_cost)
 
 
@@ -274,24 +278,45 @@ def _unit_tour(weights: Weights, units, solver) -> np.ndarray:
     return np.asarray(seq)
 
 
-def _reorder(weights: Weights, seq: np.ndarray, solver) -> np.ndarray:
-    """LKH over all points of a ring (windows of :data:`REFINE_WINDOW` beyond that size)."""
+def _reorder(weights: Weights, seq: np.ndarray, solver, run=None) -> np.ndarray:
+    """LKH over all points of a ring; beyond :data:`REFINE_WINDOW` points, in windows.
+
+    Two passes of disjoint windows of ``REFINE_WINDOW - 1`` points, one
+    fixed point between neighbours (the end of one window and the start of
+    the next), the second pass shifted by half a window so every seam of
+    the first lies inside a window of the second. Each window is a path
+    between its two fixed neighbours; the windows of a pass are
+    independent, so ``run`` may solve them in parallel with the same result.
+    """
     n = len(seq)
     if n <= REFINE_WINDOW:
         tour = closed_tour(weights.block(seq), solver=solver)
         return seq[np.asarray(tour[:-1])]
     new = seq.copy()
-    step = REFINE_WINDOW // 2
-    for s0 in range(1, n, step):
-        win = new[s0 : s0 + REFINE_WINDOW]
-        a = new[s0 - 1]
-        b = new[s0 + len(win)] if s0 + len(win) < n else new[0]
-        nodes = np.r_[a, b, win]
-        tour = closed_tour(weights.block(nodes), forced=[(0, 1)], solver=solver)
-        # Walk from a, away from b, through the window, to b.
-        tour = tour if tour[1] != 1 else tour[::-1]
-        new[s0 : s0 + len(win)] = nodes[np.asarray(tour[1:-2])]
+    size = REFINE_WINDOW - 1
+    for offset in (1, 1 + REFINE_WINDOW // 2):
+        spans, jobs = [], []
+        for s0 in range(offset, n, REFINE_WINDOW):
+            win = new[s0 : s0 + size]
+            end = s0 + len(win)
+            nodes = np.r_[new[s0 - 1], new[end] if end < n else new[0], win]
+            spans.append((s0, end, nodes))
+            jobs.append((weights.block(nodes), solver))
+        paths = (run or _serial)(_window_path, None, jobs)
+        for (s0, end, nodes), order in zip(spans, paths):
+            new[s0:end] = nodes[order]
     return new
+
+
+def _serial(fn, scene, jobs, tick=None):
+    return [fn(scene, *job) for job in jobs]
+
+
+def _window_path(_scene, W: np.ndarray, solver) -> np.ndarray:
+    """Order of a window's points (indices 2.. of ``W``) on the shortest path from node 0 to node 1."""
+    tour = closed_tour(W, forced=[(0, 1)], solver=solver)
+    tour = tour if tour[1] != 1 else tour[::-1]  # walk from node 0, away from node 1
+    return np.asarray(tour[1:-2])
 
 
 def ring_path(legplanner: LegPlanner, seq, clock: Clock):

@@ -21,7 +21,6 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-from typing import Callable
 
 __all__ = ["zone_runner", "default_workers", "PARALLEL_FROM"]
 
@@ -29,7 +28,6 @@ __all__ = ["zone_runner", "default_workers", "PARALLEL_FROM"]
 #: starting processes would cost more than they save.
 PARALLEL_FROM = 1000
 
-Progress = Callable[[int, int], None]
 
 _SCENE = None  # the scene of this worker process (set once by _init_worker)
 
@@ -42,28 +40,33 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def zone_runner(workers: int | None = 1, scheduler: str | None = None, progress: Progress | None = None,
-                n_points: int = 0):
-    """A map ``run(fn, scene, zones, seeds, solver) -> [fn(scene, zone, seed, solver), ...]`` in zone order.
+def zone_runner(workers: int | None = 1, scheduler: str | None = None, n_points: int = 0):
+    """A map ``run(fn, scene, jobs, tick=None) -> [fn(scene, *job) for job in jobs]``, in job order.
 
     ``workers=None`` means :func:`default_workers`, in-process below
-    :data:`PARALLEL_FROM` points. ``progress(done, total)`` after each zone.
+    :data:`PARALLEL_FROM` points. ``tick(done, total)`` after each job.
+    ``fn`` must be a module-level function.
     """
-    tick = progress or (lambda done, total: None)
-    if scheduler is not None:
-        return lambda fn, scene, zones, seeds, solver: _dask_map(scheduler, fn, scene, zones, seeds, solver, tick)
     if workers is None:
         workers = default_workers() if n_points >= PARALLEL_FROM else 1
-    if workers <= 1:
-        return lambda fn, scene, zones, seeds, solver: _serial_map(fn, scene, zones, seeds, solver, tick)
-    return lambda fn, scene, zones, seeds, solver: _process_map(workers, fn, scene, zones, seeds, solver, tick)
+
+    def run(fn, scene, jobs, tick=None):
+        tick = tick or (lambda done, total: None)
+        jobs = list(jobs)
+        if scheduler is not None:
+            return _dask_map(scheduler, fn, scene, jobs, tick)
+        if workers <= 1 or len(jobs) <= 1:
+            return _serial_map(fn, scene, jobs, tick)
+        return _process_map(workers, fn, scene, jobs, tick)
+
+    return run
 
 
-def _serial_map(fn, scene, zones, seeds, solver, tick):
+def _serial_map(fn, scene, jobs, tick):
     out = []
-    for zone, seed in zip(zones, seeds):
-        out.append(fn(scene, zone, seed, solver))
-        tick(len(out), len(zones))
+    for job in jobs:
+        out.append(fn(scene, *job))
+        tick(len(out), len(jobs))
     return out
 
 
@@ -74,20 +77,20 @@ def _init_worker(scene) -> None:
 
 
 def _call(job):
-    k, fn, zone, seed, solver = job
-    return k, fn(_SCENE, zone, seed, solver)
+    k, fn, args = job
+    return k, fn(_SCENE, *args)
 
 
-def _process_map(workers, fn, scene, zones, seeds, solver, tick):
+def _process_map(workers, fn, scene, jobs, tick):
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
     ctx = multiprocessing.get_context(method)
-    out: list = [None] * len(zones)
-    jobs = [(k, fn, zone, seed, solver) for k, (zone, seed) in enumerate(zip(zones, seeds))]
-    pool = ctx.Pool(min(workers, max(1, len(zones))), initializer=_init_worker, initargs=(scene,))
+    out: list = [None] * len(jobs)
+    tasks = [(k, fn, args) for k, args in enumerate(jobs)]
+    pool = ctx.Pool(min(workers, len(jobs)), initializer=_init_worker, initargs=(scene,))
     try:
-        for done, (k, result) in enumerate(pool.imap_unordered(_call, jobs), start=1):
+        for done, (k, result) in enumerate(pool.imap_unordered(_call, tasks), start=1):
             out[k] = result
-            tick(done, len(zones))
+            tick(done, len(jobs))
         pool.close()
     except BaseException:
         pool.terminate()
@@ -97,7 +100,7 @@ def _process_map(workers, fn, scene, zones, seeds, solver, tick):
     return out
 
 
-def _dask_map(address, fn, scene, zones, seeds, solver, tick):
+def _dask_map(address, fn, scene, jobs, tick):
     try:
         from distributed import Client, as_completed  # optional extra missionplan[dask]
     except ImportError as exc:  # pragma: no cover - depends on the environment
@@ -108,12 +111,12 @@ def _dask_map(address, fn, scene, zones, seeds, solver, tick):
     futures = []
     try:
         shared = client.scatter(scene, broadcast=True)
-        futures = [client.submit(fn, shared, zone, seed, solver, pure=False) for zone, seed in zip(zones, seeds)]
+        futures = [client.submit(fn, shared, *args, pure=False) for args in jobs]
         index = {f.key: k for k, f in enumerate(futures)}
-        out: list = [None] * len(zones)
+        out: list = [None] * len(jobs)
         for done, fut in enumerate(as_completed(futures), start=1):
             out[index[fut.key]] = fut.result()
-            tick(done, len(zones))
+            tick(done, len(jobs))
         return out
     except BaseException:
         client.cancel(futures)

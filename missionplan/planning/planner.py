@@ -152,8 +152,8 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     bound_time = time.perf_counter() - t
     if method == "hierarchical":
         tick = (lambda done, total: progress("zones", done, total)) if progress else None
-        run = zone_runner(workers, scheduler, tick, n_points=len(scene.points))
-        path, labels, views, legplanner = _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run)
+        run = zone_runner(workers, scheduler, n_points=len(scene.points))
+        path, labels, views, legplanner = _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run, tick)
     else:
         rngs = [np.random.default_rng(s) for s in seeds]
         path, labels, views, legplanner = _flat(scene, zones, rngs, clock, solver, say)
@@ -173,13 +173,13 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
                 coverage=None if scene.generated is None else scene.generated.coverage)
 
 
-def _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run):
+def _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run, tick=None):
     """Algorithm 1 (:mod:`missionplan.planning.hierarchy`); with ``planner.refine``, beyond it."""
     say(f"planning {len(zones)} zones")
-    results = zone_stage(scene, zones, seeds[:-1], clock, solver, run)
+    results = zone_stage(scene, zones, seeds[:-1], clock, solver, run, tick)
     grm, closure, weights, units = global_stage(scene, zones, results, np.random.default_rng(seeds[-1]), clock, say)
     t = time.perf_counter()
-    seq = visiting_order(scene, weights, units, euclid_ring, solver, say)
+    seq = visiting_order(scene, weights, units, euclid_ring, solver, say, run)
     clock.add("tsp", t)
     n = len(scene.points)
     where = np.empty(n, int)

@@ -20,7 +20,8 @@ from scipy.spatial import cKDTree
 
 from ..geometry.polytope import ObstacleSet, points_clearance_ok, segments_clearance_ok
 
-__all__ = ["Roadmap", "sample_free_points", "radius_edges", "free_edges", "build_roadmap"]
+__all__ = ["Roadmap", "sample_free_points", "radius_edges", "free_edges", "build_roadmap", "candidate_estimate",
+           "EDGE_CHUNK"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,9 +113,25 @@ def radius_edges(nodes: np.ndarray, radius: float) -> np.ndarray:
     return pairs
 
 
+#: Candidate edges tested for clearance at once (bounds the test's scratch memory on large roadmaps).
+EDGE_CHUNK = 500_000
+
+
 def free_edges(nodes: np.ndarray, edges: np.ndarray, obstacles: ObstacleSet, clearance: float) -> np.ndarray:
-    """Mask of the edges whose segment keeps ``clearance`` from every obstacle (eqs. 9-10)."""
-    return segments_clearance_ok(obstacles, nodes[edges[:, 0]], nodes[edges[:, 1]], clearance)
+    """Mask of the edges whose segment keeps ``clearance`` from every obstacle (eqs. 9-10), in chunks."""
+    parts = [segments_clearance_ok(obstacles, nodes[e[:, 0]], nodes[e[:, 1]], clearance)
+             for e in (edges[k : k + EDGE_CHUNK] for k in range(0, len(edges), EDGE_CHUNK))]
+    return np.concatenate(parts) if parts else np.zeros(0, bool)
+
+
+def candidate_estimate(nodes: np.ndarray, radius: float, sample: int = 1000) -> float:
+    """Expected number of node pairs nearer than ``radius`` (from a regular sample of the nodes)."""
+    if len(nodes) < 2:
+        return 0.0
+    tree = cKDTree(nodes)
+    probe = nodes[:: max(1, len(nodes) // sample)]
+    per_node = float(np.mean(tree.query_ball_point(probe, radius, return_length=True))) - 1.0
+    return 0.5 * per_node * len(nodes)
 
 
 def build_roadmap(

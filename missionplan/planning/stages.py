@@ -69,6 +69,7 @@ def connected_roadmap(scene, label, terminals, names, lower, upper, n, radius, r
     drawn = sample_free_points(rng, lower, upper, n, obstacles, clearance)
     for round_ in range(DENSIFY_ROUNDS + 1):
         samples = np.vstack([drawn, fixed, longs])
+        _check_roadmap_memory(np.vstack([terminals, samples]), max(radius, long_radius or 0.0), knob, label)
         long_nodes = None
         if long_radius is not None:
             first_long = len(terminals) + len(drawn) + len(fixed)
@@ -87,6 +88,22 @@ def connected_roadmap(scene, label, terminals, names, lower, upper, n, radius, r
             drawn = np.vstack([drawn, sample_free_points(rng, lower, upper, more, obstacles, clearance)])
     clock.add("graph", t)
     raise UnreachableError([names[i] for i in bad], knob, f"roadmap {label!r} after {DENSIFY_ROUNDS} densifications")
+
+
+#: Roadmaps of more nodes get a memory estimate before their candidate edges are built.
+CHECK_FROM = 20_000
+#: Bytes per candidate edge while a roadmap is built (pairs, sort, kept edges, lengths, graph).
+BYTES_PER_CANDIDATE = 96.0
+
+
+def _check_roadmap_memory(nodes, radius, knob, label) -> None:
+    if len(nodes) < CHECK_FROM:
+        return
+    from .nearpaths import check_memory
+    from .roadmap import EDGE_CHUNK, candidate_estimate
+
+    need = BYTES_PER_CANDIDATE * candidate_estimate(nodes, radius) + 400.0 * EDGE_CHUNK
+    check_memory(need, f"roadmap {label!r} ({len(nodes)} nodes, its candidate edges)", knob)
 
 
 def smoothed_legs(scene, rm, clock, subset=None, closure=None, obstacles=None) -> Legs:
