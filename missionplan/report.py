@@ -38,6 +38,7 @@ class PlanReport:
     bound_method: str
     euclidean_tour: float
     flight_time_estimate: float
+    flight_time_model: str
     waypoints: int
     mission_items: int
     timings: dict
@@ -62,7 +63,8 @@ class PlanReport:
             f"roadmaps       {self.roadmap_nodes} nodes, {self.roadmap_edges} edges",
             f"tour length    {self.tour_length:.1f} m  (lower bound {self.lower_bound:.1f} m, ratio {self.ratio:.3f};"
             f" straight-line tour {self.euclidean_tour:.1f} m)",
-            f"flight time    {self.flight_time_estimate:.0f} s estimated (max_speed, braking at stops, holds, climb, landing)",
+            f"flight time    {self.flight_time_estimate:.0f} s estimated for the {self.flight_time_model} model "
+            "(vehicle.model: max_speed, stops, heading turns, holds, climb, landing)",
             f"waypoints      {self.waypoints} ({self.mission_items} mission items)",
             "planning       "
             + ", ".join(f"{k} {t[k]:.2f} s" for k in ("coverage", "graph", "paths", "tsp", "bound", "total") if k in t),
@@ -91,11 +93,11 @@ class PlanReport:
 
 def mission_flight_time(mission, vehicle) -> float:
     """Estimated seconds to fly ``mission``: see :func:`missionplan.mission.estimate.estimate_flight_time`."""
-    from .mission.estimate import estimate_flight_time
+    from .mission.estimate import estimate_flight_time, polyline_yaw
 
     stops = np.r_[False, False, mission.stop, False]
     hold = np.r_[0.0, 0.0, mission.hold, 0.0]
-    return estimate_flight_time(mission.polyline, stops, vehicle, hold=hold)
+    return estimate_flight_time(mission.polyline, stops, vehicle, hold=hold, yaw=polyline_yaw(mission))
 
 
 def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie_choice=None) -> PlanReport:
@@ -116,6 +118,7 @@ def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie
         bound_method=plan.bound_method,
         euclidean_tour=round(float(plan.euclidean_tour), 3),
         flight_time_estimate=round(float(estimate), 1),
+        flight_time_model=v.model,
         waypoints=len(mission),
         mission_items=int(n_items),
         timings={k: round(float(x), 4) for k, x in plan.timings.items()},

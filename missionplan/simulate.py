@@ -20,6 +20,7 @@ from .geometry.polytope import ObstacleSet, point_distance
 
 __all__ = [
     "SAFETY_FRACTION",
+    "model_params",
     "mission_waypoints",
     "flightplan_waypoints",
     "obstacle_distance",
@@ -33,6 +34,28 @@ __all__ = [
 #: ``clearance`` fails ``missionplan fly`` (the planned legs keep the full
 #: clearance; corner cutting inside r-bar and overshoot eat into it).
 SAFETY_FRACTION = 0.5
+
+def model_params(model: str | None = None, scene=None):
+    """The simulator's parameters for ``model``: ``"paper"``, ``"px4"``, or a YAML file of overrides.
+
+    ``None`` takes the scene's ``vehicle.model`` (``"paper"`` without a scene).
+
+    Raises
+    ------
+    MissionFileError
+        An unreadable or invalid parameter file (the message names the key).
+    """
+    import sitl
+
+    if model is None:
+        model = scene.vehicle.model if scene is not None else "paper"
+    if str(model) in sitl.MODELS:
+        return sitl.QuadrotorParams.preset(str(model))
+    try:
+        return sitl.QuadrotorParams.from_yaml(model)
+    except sitl.ParamsError as exc:
+        raise MissionFileError(f"--model {model}: {exc} (or name a model: {', '.join(sitl.MODELS)})") from None
+
 
 def mission_waypoints(mission) -> list:
     """The simulator's waypoints for ``mission``: take-off, its waypoints, landing.

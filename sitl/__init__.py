@@ -7,7 +7,8 @@ nothing about planning: it takes plain waypoints in local ENU metres.
 
 Public API
 ----------
-QuadrotorParams : parameters with documented defaults (``from_yaml``, ``replace``)
+QuadrotorParams : parameters with documented defaults (``preset``, ``from_yaml``, ``replace``)
+MODELS : the named models, ``("paper", "px4")``
 Waypoint : one waypoint (takeoff / waypoint / land)
 Flight : a steppable simulation (``step``, ``replace_waypoints``, state properties)
 fly : run a Flight to its end -> FlightResult
@@ -24,6 +25,7 @@ from sitl.flight import Flight as Flight
 from sitl.flight import Waypoint as Waypoint
 from sitl.flight import fly as fly
 from sitl.flight import leg_times as leg_times
+from sitl.params import MODELS as MODELS
 from sitl.params import ParamsError as ParamsError
 from sitl.params import QuadrotorParams as QuadrotorParams
 from sitl.result import COLUMNS as COLUMNS
@@ -34,6 +36,7 @@ from sitl.result import trajectory_csv as trajectory_csv
 __all__ = [
     "QuadrotorParams",
     "ParamsError",
+    "MODELS",
     "Waypoint",
     "Flight",
     "fly",

@@ -144,14 +144,15 @@ class QuadrotorParams:
 
         ``px4``: the same airframe, PX4's jerk-limited auto-mode trajectory as
         position reference and PX4's default position and velocity gains
-        (MPC_XY_P 0.95, MPC_XY_VEL_P_ACC 1.8 1/s), tilt limit (MPC_TILTMAX_AIR
+        (MPC_XY_P 0.95, MPC_XY_VEL_P_ACC 1.8 1/s), speed bound (MPC_XY_VEL_MAX 12 m/s: it
+        cruises at the mission's speed), tilt limit (MPC_TILTMAX_AIR
         45 deg), rate limit (MC_ROLLRATE_MAX 220 deg/s) and heading acceptance
         (MIS_YAW_ERR 12 deg).
         """
         if name == "paper":
             return cls()
         if name == "px4":
-            return cls(px4_trajectory=1.0, k_pos=0.95, k_vel=1.8, max_accel=10.0, max_tilt_deg=45.0,
+            return cls(px4_trajectory=1.0, max_speed=12.0, k_pos=0.95, k_vel=1.8, max_accel=10.0, max_tilt_deg=45.0,
                        max_rate_deg=220.0, stop_yaw_deg=12.0)
         raise ParamsError("model", f"must be one of {', '.join(MODELS)} (got {name!r})")
 

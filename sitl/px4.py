@@ -230,3 +230,32 @@ def exit_speeds(wpos, wstop, wkind, wacc, cruise, P, land_kind, start):
         v = min(v, vin, vnx, entry_speed_for(out[i + 1], length, anx, P[JERK]))
         out[i] = v
     return out
+
+
+@njit(cache=True)
+def timeline(wpos, wstop, wacc, cruise, P, start, first_kind_takeoff):
+    """Seconds the reference spends on each segment ``previous -> wpos[i]``, as the kernel flies it.
+
+    The same plans as :func:`sitl._kernel.reference` (exit speeds from
+    :func:`exit_speeds`, one control period per started period), without the
+    vehicle: the flight-time estimate of the PX4 model adds stops' heading
+    waits and the landing to these.
+    """
+    n = wpos.shape[0]
+    kinds = np.zeros(n, np.int64)  # all pass-through or stop waypoints (no landing here)
+    wvx = exit_speeds(wpos, wstop, kinds, wacc, cruise, P, -1, start)
+    out = np.zeros(n)
+    phases = np.zeros(NPHASE)
+    h = P[25]  # dt
+    v_in = 0.0
+    prev = start.copy()
+    for i in range(n):
+        d = wpos[i] - prev
+        length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        vmax, amax = segment_limits(d[0], d[1], d[2], cruise, P)
+        if i == 0 and first_kind_takeoff:
+            vmax = min(vmax, P[TKOSPEED])
+        v_in = plan(v_in, length, wvx[i], vmax, amax, P[JERK], phases)
+        out[i] = math.ceil(duration(phases) / h - 1e-9) * h
+        prev = wpos[i].copy()
+    return out

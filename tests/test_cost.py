@@ -65,9 +65,10 @@ def test_time_weights_are_the_trapezoid_of_the_legs():
     assert np.all(np.diag(W) == 0)
     np.testing.assert_array_equal(W, W.T)
     assert np.all(W[off] > legs.length[off] / sc.vehicle.max_speed + 2.0)
-    # one leg by hand: 11 m at 1.1 m/s with 1 m/s^2 ramps is 10 s cruise + 1.1 s, plus the 2 s hold
-    assert cost.leg_accel() == 1.0
-    assert cost.global_weights(sc, np.array([[0.0, 11.0], [11.0, 0.0]]))[0, 1] == pytest.approx(13.1)
+    # one leg by hand: 11 m at 1.1 m/s with 2 m/s^2 ramps (the paper model's braking) is
+    # 10 s cruise + 0.55 s, plus the 2 s hold
+    assert cost.leg_accel() == 2.0
+    assert cost.global_weights(sc, np.array([[0.0, 11.0], [11.0, 0.0]]))[0, 1] == pytest.approx(12.55)
     assert cost.global_weights(sc, np.array([[0.0, 11.0], [11.0, 0.0]]))[0, 0] == 0.0
 
 

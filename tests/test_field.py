@@ -10,7 +10,8 @@ import pytest
 
 from missionplan.verify.check import check_mission
 from missionplan.sorties.split import DEPOT, SortieError, split_sorties
-from missionplan.mission.estimate import STOP_OVERHEAD, estimate_flight_time, rest_to_rest_time
+from missionplan.mission.estimate import (STOP_OVERHEAD, estimate_flight_time, path_flight_time, path_headings,
+                                          rest_to_rest_time)
 from missionplan.mission.camera import apply_camera, gimbal_pitch_for
 from missionplan.mission import Mission
 from missionplan.scene import Camera, parse_scene
@@ -59,8 +60,11 @@ def test_estimate_counts_climb_legs_holds_descent():
     v = s.vehicle
     line = [[0, 0, 0], [0, 0, 1], [5, 0, 1], [10, 0, 1], [10, 4, 1], [0, 0, 1], [0, 0, 0]]
     stops = [0, 0, 0, 1, 1, 0, 0]
-    expect = (rest_to_rest_time(1, 1.5) + rest_to_rest_time(10, 2) + rest_to_rest_time(4, 2)
-              + rest_to_rest_time(np.hypot(10, 4), 2) + 2 * (5.0 + STOP_OVERHEAD) + rest_to_rest_time(1, 0.7))
+    # paper model: flown at its 1.1 m/s bound; climb and descent h / v + 0.81 s and + 0.32 s (measured),
+    # each horizontal stop leg L / v + 1.06 s, the last stretch (to the top of the descent) L / v
+    v11 = 1.1
+    expect = (1 / v11 + 0.81) + (10 / v11 + STOP_OVERHEAD) + (4 / v11 + STOP_OVERHEAD) + np.hypot(10, 4) / v11 \
+        + 2 * 5.0 + (1 / v11 + 0.32)
     assert estimate_flight_time(line, stops, v) == pytest.approx(float(expect))
 
 
@@ -103,8 +107,7 @@ def test_tour_that_fits_is_one_sortie_without_leg_calls():
     leg = straight_leg(s)
     (only,) = split_sorties(path, pp, s, leg)
     assert np.array_equal(only.path, path) and only.reason == "last" and not leg.calls
-    poly, stops = sortie_polyline(s, only)
-    assert only.time == pytest.approx(estimate_flight_time(poly, stops, s.vehicle))
+    assert only.time == pytest.approx(path_flight_time(s, only.path, only.path_point))
 
 
 def _brute_force(scene, order, leg):
@@ -122,8 +125,8 @@ def _brute_force(scene, order, leg):
             pieces.append(np.array([scene.points[run[-1]]]))
             pieces.append(leg(run[-1], DEPOT)[1:])
             sp = np.vstack(pieces)
-            stops = np.array([any(np.allclose(p, scene.points[i]) for i in run) for p in sp])
-            t = estimate_flight_time(np.vstack([scene.start, sp, scene.start]), np.r_[False, stops, False], scene.vehicle)
+            label = np.array([next((i for i in run if np.allclose(p, scene.points[i])), -1) for p in sp])
+            t = path_flight_time(scene, sp, label)
             ok &= t <= scene.vehicle.max_flight_time
             total += t
         if ok and total < best[0]:
@@ -133,7 +136,7 @@ def _brute_force(scene, order, leg):
 
 def test_split_is_optimal_feasible_and_covers_every_point_once():
     """Against brute force over every split: same total time; each sortie within the battery."""
-    s = line_scene(k=8, max_flight_time=75.0)
+    s = line_scene(k=8, max_flight_time=100.0)
     order = [0, 2, 4, 6, 7, 5, 3, 1]
     # The tour's own legs are straight here, so the brute force (straight legs) sees the same costs.
     pts = [s.depot]
@@ -149,9 +152,8 @@ def test_split_is_optimal_feasible_and_covers_every_point_once():
     assert got == list(range(8))
     assert np.concatenate([x.order for x in sorties]).tolist() == order  # route first: the order kept
     for x in sorties:
-        poly, stops = sortie_polyline(s, x)
-        assert x.time == pytest.approx(estimate_flight_time(poly, stops, s.vehicle))
-        assert x.time <= 75.0
+        assert x.time == pytest.approx(path_flight_time(s, x.path, x.path_point))
+        assert x.time <= 100.0
         assert np.allclose(x.path[0], s.depot) and np.allclose(x.path[-1], s.depot)
     assert [x.reason for x in sorties][-1] == "last"
     assert all(x.reason in ("max_flight_time", "shorter total") for x in sorties[:-1])
@@ -161,12 +163,13 @@ def test_split_is_optimal_feasible_and_covers_every_point_once():
 
 def test_sortie_mission_passes_check_with_the_same_time():
     """A sortie turned into a Mission passes check, whose time estimate is the sortie's."""
-    s = line_scene(k=8, max_flight_time=75.0)
+    s = line_scene(k=8, max_flight_time=100.0)
     path, pp = tour_path(s, list(range(8)))
     for x in split_sorties(path, pp, s, straight_leg(s)):
         n = len(x.path) - 1
         m = Mission(name="s", origin=s.origin, start=np.array(s.start), takeoff_height=s.takeoff_height,
-                    speed=2.0, positions=x.path[1:], yaw=np.zeros(n), stop=x.path_point[1:] >= 0,
+                    speed=2.0, positions=x.path[1:], yaw=path_headings(s, x.path, x.path_point)[1:],
+                    stop=x.path_point[1:] >= 0,
                     hold=np.where(x.path_point[1:] >= 0, 3.0, 0.0), acceptance=np.full(n, 0.3),
                     point=x.path_point[1:], point_names=("",) * n)
         report = check_mission(m, s)
@@ -186,9 +189,9 @@ def test_max_items_splits_too():
 
 def test_point_out_of_range_is_named():
     """A point too far for one battery: SortieError naming it and the limit."""
-    s = line_scene(k=3, max_flight_time=22.0)
+    s = line_scene(k=3, max_flight_time=30.0)  # p0 alone: 25 s, p1 alone: 33 s (the estimate)
     path, pp = tour_path(s, [0, 1, 2])
-    with pytest.raises(SortieError, match=r"'p1'.*max_flight_time 22 s"):
+    with pytest.raises(SortieError, match=r"'p1'.*max_flight_time 30 s"):
         split_sorties(path, pp, s, straight_leg(s))
 
 
@@ -201,8 +204,7 @@ def test_planned_tiny_tour_split_in_sorties_passes_check(tiny_scene):
 
     p = plan(tiny_scene)
     path, pp = np.asarray(p.path), np.asarray(p.path_point)
-    T = estimate_flight_time(np.vstack([tiny_scene.start, path, tiny_scene.start]),
-                             np.r_[False, pp >= 0, False], tiny_scene.vehicle)
+    T = path_flight_time(tiny_scene, path, pp)
     s = dataclasses.replace(tiny_scene, vehicle=dataclasses.replace(tiny_scene.vehicle, max_flight_time=0.9 * T))
     where = {int(k): i for i, k in enumerate(pp) if k >= 0}
 

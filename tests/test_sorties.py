@@ -13,20 +13,19 @@ from missionplan.cli import app
 from missionplan.cli.build import plan_sorties, sortie_paths, write_sorties
 from missionplan.examples import bridge, dump
 from missionplan.sorties.split import DEPOT, split_sorties
-from missionplan.mission.estimate import estimate_flight_time
+from missionplan.mission.estimate import path_flight_time
+from missionplan.report import mission_flight_time
 from missionplan.mission import from_plan
 from missionplan.planning.planner import plan
 from missionplan.scene import parse_scene
 from missionplan.verify.legs import assert_mission_clear
 
 runner = CliRunner()
-FRACTION = 0.4  # battery as a fraction of the unsplit tour's estimate: about three sorties
+FRACTION = 0.45  # battery as a fraction of the unsplit tour's estimate: about three sorties
 
 
 def _tour_time(scene, p):
-    pp = np.asarray(p.path_point)
-    return estimate_flight_time(np.vstack([scene.start, p.path, scene.start]), np.r_[False, pp >= 0, False],
-                                scene.vehicle)
+    return path_flight_time(scene, p.path, p.path_point)
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +59,7 @@ def test_three_batteries_cover_every_point_once_within_the_battery_clear(battery
     limit = scene.vehicle.max_flight_time
     for s in sorties:
         m = _sortie_mission(p, s)
-        t = estimate_flight_time(m.polyline, np.r_[False, False, m.stop, False], scene.vehicle)
+        t = mission_flight_time(m, scene.vehicle)
         assert t == pytest.approx(s.time) and t <= limit, (t, limit)
         assert_mission_clear(m, scene)
         assert np.allclose(s.path[0], scene.depot) and np.allclose(s.path[-1], scene.depot)
@@ -87,7 +86,8 @@ def test_vrp_sorties_are_feasible_and_no_worse_than_its_warm_start(battery):
         assert s.time <= scene.vehicle.max_flight_time
         assert_mission_clear(_sortie_mission(p, s), scene)
     assert vrp.pairs["clear"] > 0 and vrp.pairs["legs"] > 0
-    assert vrp.total <= 1.001 * sum(s.time for s in split), (vrp.total, sum(s.time for s in split))
+    # the VRP plans within SHIFT_MARGIN (97 %) of the battery, the split within all of it: 2 % leeway
+    assert vrp.total <= 1.02 * sum(s.time for s in split), (vrp.total, sum(s.time for s in split))
 
 
 def test_build_writes_sortie_files_mavsdk_imports_and_check_passes(tmp_path, battery):
@@ -133,9 +133,9 @@ def test_point_beyond_one_battery_is_a_clear_error(tmp_path, battery):
     rt = []
     for i in range(len(scene.points)):
         pl = np.vstack([p.legs.leg(DEPOT, i), p.legs.leg(i, DEPOT)[1:]])
-        stops = np.zeros(len(pl) + 2, bool)
-        stops[len(p.legs.leg(DEPOT, i))] = True
-        rt.append(estimate_flight_time(np.vstack([scene.start, pl, scene.start]), stops, scene.vehicle))
+        label = np.full(len(pl), -1)
+        label[len(p.legs.leg(DEPOT, i)) - 1] = i
+        rt.append(path_flight_time(scene, pl, label))
     rt = np.array(rt)
     assert int(np.argmax(rt)) == len(scene.points) - 1, rt
     raw["vehicle"]["max_flight_time"] = round(float((rt[-1] + np.sort(rt)[-2]) / 2), 1)

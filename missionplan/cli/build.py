@@ -158,11 +158,11 @@ def _split_reason(p, scene) -> str:
     """Which limits the whole tour exceeds, in words."""
     import numpy as np
 
-    from ..mission.estimate import estimate_flight_time, mission_item_count
+    from ..mission.estimate import mission_item_count, path_flight_time
 
     v = scene.vehicle
     pp = np.asarray(p.path_point)
-    t = estimate_flight_time(np.vstack([scene.start, p.path, scene.start]), np.r_[False, pp >= 0, False], v)
+    t = path_flight_time(scene, p.path, pp)
     n = mission_item_count(len(p.path) - 1, int((pp >= 0).sum()), scene.camera, scene.camera is not None)
     why = []
     if v.max_flight_time is not None and t > v.max_flight_time:

@@ -4,13 +4,13 @@ MAVLink flights (``--connect`` / ``--mavlink``) are delegated to
 ``missionplan.cli.fly_mavlink.fly_mavlink``, whose agreed signature is::
 
     fly_mavlink(mission: Path | None, scene: Path | None, connect: str | None,
-                sitl: bool, speedup: float, json_out: bool, model: Path | None,
+                sitl: bool, speedup: float, json_out: bool, model: str | None,
                 *, set_yaw_mode: bool = False, timeout: float = 10.0) -> None
 
 ``mission`` is the mission file to fly, ``scene`` the scene file (the
 argument or ``--scene``), ``sitl`` asks for the built-in simulator behind a
 MAVLink face, ``speedup`` simulated seconds per wall second, ``model`` the
-``--model`` YAML, ``set_yaw_mode`` and ``timeout`` the ``--set-yaw-mode`` and
+``--model`` (paper, px4 or a YAML file), ``set_yaw_mode`` and ``timeout`` the ``--set-yaw-mode`` and
 ``--timeout`` options (as for ``missionplan upload``). When MISSION is a
 scene, this command plans it first and hands fly_mavlink a temporary .plan.
 It prints its own report and raises MissionPlanError on failure.
@@ -40,17 +40,6 @@ def _check_output(path: Path | None, option: str) -> None:
         raise ExportError(f"{option} {str(path)!r}: folder {str(folder)!r} does not exist")
     if path.is_dir():
         raise ExportError(f"{option} {str(path)!r}: is a folder")
-
-
-def _load_params(model: Path | None):
-    import sitl
-
-    if model is None:
-        return sitl.QuadrotorParams()
-    try:
-        return sitl.QuadrotorParams.from_yaml(model)
-    except sitl.ParamsError as exc:
-        raise MissionFileError(f"--model {model}: {exc}") from None
 
 
 def _inputs(path: Path, scene_path: Path | None):
@@ -110,8 +99,8 @@ def fly(
                                                     rich_help_panel="Output")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write position against time as PNG (paper Fig. 3).",
                                               rich_help_panel="Output")] = None,
-    model: Annotated[Path | None, typer.Option("--model", exists=True, dir_okay=False,
-                                               help="YAML overriding the quadrotor parameters (see docs/sitl.md).")] = None,
+    model: Annotated[str | None, typer.Option("--model", help="paper or px4 (default: the scene's vehicle.model, "
+                                              "else paper), or a YAML of parameter overrides (docs/sitl.md).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object on stdout.",
                                            rich_help_panel="Output")] = False,
     connect: Annotated[str | None, typer.Option("--connect", help="Fly a MAVLink vehicle at this MAVSDK URL.",
@@ -132,7 +121,7 @@ def fly(
     trajectory nearer an obstacle than half the scene's clearance fails
     (exit 1) after writing the requested outputs.
     """
-    from ..simulate import SAFETY_FRACTION, check_clearance, obstacle_distance
+    from ..simulate import SAFETY_FRACTION, check_clearance, model_params, obstacle_distance
 
     with fail_cleanly():
         is_scene = mission.suffix.lower() in _SCENE_SUFFIXES
@@ -144,8 +133,8 @@ def fly(
             raise MissionFileError("fly: choose --sitl (built-in simulator) or --connect URL (a MAVLink vehicle)")
         _check_output(trajectory, "--trajectory")
         _check_output(plot, "--plot")
-        params = _load_params(model)
         scn, start, wps, speed, label = _inputs(mission, scene)
+        params = model_params(model, scn)
         if speed > params.max_speed:
             stderr.print(f"note: mission speed {speed:g} m/s exceeds the model's max_speed "
                          f"{params.max_speed:g} m/s; flying at {params.max_speed:g}", markup=False)
@@ -169,7 +158,7 @@ def fly(
 
 
 def _fly_mavlink(mission: Path, scene: Path | None, is_scene: bool, connect, sitl: bool, speedup: float,
-                 json_out: bool, model: Path | None, **kw) -> None:
+                 json_out: bool, model: str | None, **kw) -> None:
     """Hand a MAVLink flight to fly_mavlink; a scene is planned first into a temporary .plan."""
     import tempfile
 

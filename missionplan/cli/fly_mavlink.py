@@ -62,7 +62,7 @@ def _mission_file(mission: Path | None, scene: Path | None, tmp: Path) -> Path:
     return out
 
 
-def _start_sitl(scene: Path | None, plan_path: Path, speedup: float, model: Path | None):
+def _start_sitl(scene: Path | None, plan_path: Path, speedup: float, model: str | None):
     """The built-in vehicle on a thread, sending to a free loopback port; returns (vehicle, stop, url)."""
     from ..mavlink.vehicle import MavlinkVehicle
 
@@ -76,11 +76,9 @@ def _start_sitl(scene: Path | None, plan_path: Path, speedup: float, model: Path
         loaded = load_scene(scene)
     else:
         home, _ = read_qgc_plan(plan_path)
-    params = None
-    if model is not None:
-        import sitl as sim
+    from ..simulate import model_params
 
-        params = sim.QuadrotorParams.from_yaml(model)
+    params = model_params(model, loaded)
     port = _free_udp_port()
     record: dict = {}
 
@@ -98,7 +96,7 @@ def _start_sitl(scene: Path | None, plan_path: Path, speedup: float, model: Path
 
 
 def fly_mavlink(mission: Path | None, scene: Path | None, connect: str | None, sitl: bool, speedup: float,
-                json_out: bool, model: Path | None, *, set_yaw_mode: bool = False, timeout: float = 10.0,
+                json_out: bool, model: str | None, *, set_yaw_mode: bool = False, timeout: float = 10.0,
                 flight_timeout: float | None = None) -> None:
     """Upload, verify, arm, start and follow a mission over MAVLink; print the summary.
 

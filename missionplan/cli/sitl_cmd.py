@@ -38,8 +38,8 @@ def sitl(
     bind: Annotated[str, typer.Option("--bind", help="Local address of the vehicle's sockets.")] = "127.0.0.1",
     yaw_mode: Annotated[int, typer.Option("--yaw-mode", help="Initial MIS_YAWMODE (0: follow waypoint yaw, "
                                           "1: face the next waypoint, as PX4's default).")] = 0,
-    model: Annotated[Path | None, typer.Option("--model", exists=True, dir_okay=False,
-                                               help="Quadrotor parameters YAML.")] = None,
+    model: Annotated[str | None, typer.Option("--model", help="paper or px4 (default: the scene's vehicle.model, "
+                                              "else paper), or a quadrotor parameters YAML.")] = None,
     exit_after_landing: Annotated[bool, typer.Option("--exit-after-landing", help="Stop after the first landing "
                                                      "or crash and print the flight as JSON.")] = False,
 ) -> None:
@@ -74,14 +74,9 @@ def _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_l
             raise SceneError("origin", "the scene needs an origin to place the vehicle on the Earth")
     else:
         where = parse_home(home)
-    params = None
-    if model is not None:
-        import sitl as sim
+    from ..simulate import model_params
 
-        try:
-            params = sim.QuadrotorParams.from_yaml(model)
-        except (ValueError, OSError) as exc:
-            raise SceneError(f"--model {model}", str(exc)) from None
+    params = model_params(model, loaded)
     flight = {"end": False, "record": {"reached": [], "statustext": []}}
 
     def on_event(kind, data):

@@ -17,7 +17,7 @@ from ..geometry.surfaces import compass_heading, facing_yaw
 from ..scene import Camera, Origin
 from .camera import apply_camera
 
-__all__ = ["Mission", "from_plan"]
+__all__ = ["Mission", "from_plan", "path_yaw"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,6 +89,32 @@ class Mission:
         return float(np.linalg.norm(np.diff(self.polyline, axis=0), axis=1).sum())
 
 
+def path_yaw(scene, path, path_point) -> np.ndarray:
+    """Compass heading (degrees) at each vertex of ``path[1:]``, as :func:`from_plan` flies it.
+
+    An inspection point's own ``yaw`` if the scene gives one, else facing the
+    nearest obstacle surface; in transit, the heading of the leg arriving at
+    the vertex (the previous heading on vertical legs).
+    """
+    point = np.asarray(path_point[1:], int)
+    stop = point >= 0
+    legs = np.diff(np.asarray(path, float).reshape(-1, 3), axis=0)
+    yaw = compass_heading(legs)
+    flat = np.linalg.norm(legs[:, :2], axis=1) < 1e-6
+    for i in np.flatnonzero(flat):  # vertical legs keep the heading before them
+        yaw[i] = yaw[i - 1] if i else 0.0
+    yaw[stop] = point_yaw(scene, point[stop], yaw[stop])
+    return yaw
+
+
+def point_yaw(scene, idx, fallback) -> np.ndarray:
+    """Compass heading at inspection points ``idx``: their own ``yaw``, else facing the nearest surface, else ``fallback``."""
+    idx = np.asarray(idx, int)
+    wanted = scene.yaw[idx]
+    facing = facing_yaw(scene, idx)
+    return np.mod(np.where(np.isfinite(wanted), wanted, np.where(np.isfinite(facing), facing, fallback)), 360.0)
+
+
 def from_plan(plan) -> Mission:
     """The mission that flies a plan: take-off, its path, landing at ``start``.
 
@@ -100,16 +126,7 @@ def from_plan(plan) -> Mission:
     positions = np.asarray(plan.path[1:], float)
     point = np.asarray(plan.path_point[1:], int)
     stop = point >= 0
-    legs = np.diff(np.asarray(plan.path, float), axis=0)
-    yaw = compass_heading(legs)
-    flat = np.linalg.norm(legs[:, :2], axis=1) < 1e-6
-    for i in np.flatnonzero(flat):  # vertical legs keep the heading before them
-        yaw[i] = yaw[i - 1] if i else 0.0
-    idx = point[stop]
-    wanted = scene.yaw[idx]
-    facing = facing_yaw(scene, idx)
-    stop_yaw = np.where(np.isfinite(wanted), wanted, np.where(np.isfinite(facing), facing, yaw[stop]))
-    yaw[stop] = np.mod(stop_yaw, 360.0)
+    yaw = path_yaw(scene, plan.path, plan.path_point)
     v = scene.vehicle
     names = tuple(scene.point_names[p] if p >= 0 else "" for p in point)
     mission = Mission(

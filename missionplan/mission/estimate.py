@@ -1,15 +1,25 @@
 """The one flight-time estimate and the one mission item count.
 
 * :func:`estimate_flight_time`: seconds to fly a polyline (take-off climb,
-  rest-to-rest trapezoid legs between stops, holds, landing descent). The
-  same estimate serves the build report, ``missionplan check``, the sortie
-  split and the VRP, so a sortie the split accepts passes the check.
+  legs between stops, holds, heading turns, landing descent) for the
+  simulator model the scene's ``vehicle.model`` names (``"paper"`` or
+  ``"px4"``, :func:`time_model`). The same estimate serves the build report,
+  ``missionplan check``, the sortie split and the VRP, so a sortie the split
+  accepts passes the check.
 * :func:`mission_item_count`: MAVLink items of a mission.
 
-Units: metres (local ENU), seconds, m/s.
+Each model's constants were measured on the simulator (``sitl``, presets of
+the same names) and are re-measured by ``tests/simulator/test_estimate.py``;
+the estimate is within 3 % of the simulated flight time on every shipped
+scene (``benchmarks/sitl.py``).
+
+Units: metres (local ENU), seconds, m/s, degrees for headings.
 """
 
 from __future__ import annotations
+
+import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -18,26 +28,142 @@ __all__ = [
     "CLIMB_SPEED",
     "DESCENT_SPEED",
     "STOP_OVERHEAD",
+    "TimeModel",
+    "time_model",
+    "jerk_limited_time",
     "estimate_flight_time",
     "flight_time_parts",
     "rest_to_rest_time",
     "mission_item_count",
+    "polyline_yaw",
+    "path_flight_time",
+    "path_headings",
+    "stretch_time",
 ]
 
-#: Horizontal acceleration and braking of the estimate, m/s^2. The
-#: simulator's braking (``sitl.QuadrotorParams.brake_accel``, 1.0) and at
-#: or below PX4's default ``MPC_ACC_HOR`` (3.0): a cautious figure.
-ACCEL = 1.0
+#: Trapezoid acceleration of :func:`rest_to_rest_time` (m/s^2): the paper
+#: model's braking plan (``sitl.QuadrotorParams.brake_accel``).
+ACCEL = 2.0
 #: Vertical take-off speed, m/s (PX4 ``MPC_TKO_SPEED`` default 1.5), capped by ``max_speed``.
 CLIMB_SPEED = 1.5
 #: Landing descent speed, m/s (PX4 ``MPC_LAND_SPEED`` default 0.7), capped by ``max_speed``.
 DESCENT_SPEED = 0.7
-#: Seconds each stop costs beyond the rest-to-rest profile: settling below
-#: the simulator's stop thresholds and turning to the camera heading (at
-#: 30 deg/s) before the hold. Calibrated on the bridge mission against the
-#: quadrotor simulator (``missionplan fly --sitl``): 683 s simulated, 554 s
-#: estimated without it, over 182 stops -> 0.7 s.
-STOP_OVERHEAD = 0.7
+#: Paper model: seconds each stop leg costs beyond L / v (accelerating, braking, settling).
+STOP_OVERHEAD = 1.06
+
+
+@dataclass(frozen=True)
+class TimeModel:
+    """How long one simulator model takes, in closed form (seconds; measured on ``sitl``).
+
+    Attributes
+    ----------
+    name : "paper" or "px4"
+    stop_overhead : seconds per horizontal stop leg beyond the travel time of :meth:`leg` (paper:
+        1.06 s, measured flat from 0.5 to 20 m legs; px4: 0, the jerk-limited profile holds it all).
+    vertical_overhead : the same for a vertical leg (paper: 0.80 s: thrust acts at once, no tilt
+        first); between, :meth:`overhead` interpolates.
+    climb_speed, climb_extra : the take-off climb of h metres takes ``h / climb_speed + climb_extra``
+        (paper); px4 flies it as a jerk-limited leg at MPC_TKO_SPEED.
+    descent_speed, descent_extra : the landing descent, likewise.
+    yaw_rate, yaw_extra : a stop whose heading turns by d degrees is reached no sooner than
+        ``(d - yaw_tolerance) / yaw_rate + yaw_extra`` after its waypoint becomes active.
+    accel, jerk : px4 only: MPC_ACC_HOR and MPC_JERK_AUTO of :meth:`leg`.
+    max_speed : the model's speed bound (``sitl.QuadrotorParams.max_speed``): the simulator
+        clips ``vehicle.max_speed`` to it, and so does :meth:`speed`.
+    """
+
+    name: str
+    stop_overhead: float
+    vertical_overhead: float
+    climb_speed: float
+    climb_extra: float
+    descent_speed: float
+    descent_extra: float
+    yaw_rate: float
+    yaw_tolerance: float
+    yaw_extra: float
+    accel: float = 3.0
+    jerk: float = 4.0
+    max_speed: float = 1.1
+
+    def speed(self, vehicle) -> float:
+        """The cruise speed the model flies ``vehicle`` at, m/s."""
+        return min(float(vehicle.max_speed), self.max_speed)
+
+    def leg(self, length, speed: float) -> np.ndarray:
+        """Seconds of straight legs of ``length`` metres from rest to rest, without :attr:`stop_overhead`."""
+        L = np.maximum(np.asarray(length, float), 0.0)
+        if self.name == "px4":
+            return jerk_limited_time(L, speed, self.accel, self.jerk)
+        return L / speed
+
+    def overhead(self, chord) -> np.ndarray:
+        """Seconds per stop leg of chord vectors (m, 3): horizontal legs :attr:`stop_overhead`.
+
+        Measured on the paper model: 1.06 s at 0 deg elevation, 0.98 at 30,
+        0.90 at 45, 0.82 at 60, 0.80 at 90; the ramp in cos(elevation) from
+        0.5 to 1 fits these within 0.02 s.
+        """
+        c = np.atleast_2d(np.asarray(chord, float))
+        norm = np.linalg.norm(c, axis=1)
+        cos = np.where(norm > 1e-9, np.linalg.norm(c[:, :2], axis=1) / np.maximum(norm, 1e-12), 1.0)
+        w = np.clip(2.0 * cos - 1.0, 0.0, 1.0)
+        return self.vertical_overhead + (self.stop_overhead - self.vertical_overhead) * w
+
+    def turn_wait(self, turn, travel) -> np.ndarray:
+        """Seconds a stop waits for its heading: a turn of ``turn`` degrees against ``travel`` seconds of flying."""
+        turn = np.asarray(turn, float)
+        need = np.where(turn > self.yaw_tolerance, (turn - self.yaw_tolerance) / self.yaw_rate + self.yaw_extra, 0.0)
+        return np.maximum(need - travel, 0.0)
+
+    def climb(self, height, speed: float) -> float:
+        """Seconds of the vertical take-off climb."""
+        h = max(float(height), 0.0)
+        if self.name == "px4":  # vertical: min(MPC_ACC_UP_MAX, MPC_ACC_DOWN_MAX) = 3 = MPC_ACC_HOR
+            return float(jerk_limited_time(h, self.climb_speed, self.accel, self.jerk))
+        return h / min(speed, self.climb_speed) + (self.climb_extra if h > 0 else 0.0)
+
+    def descent(self, height, speed: float) -> float:
+        """Seconds of the landing descent, to touchdown."""
+        h = max(float(height), 0.0)
+        v = self.descent_speed if self.name == "px4" else min(speed, self.descent_speed)
+        return h / v + (self.descent_extra if h > 0 else 0.0)
+
+
+_MODELS = {
+    # measured with sitl.QuadrotorParams.preset("paper"), 1.1 m/s (tests/simulator/test_estimate.py)
+    "paper": TimeModel("paper", stop_overhead=STOP_OVERHEAD, vertical_overhead=0.80, climb_speed=1.1, climb_extra=0.81,
+                       descent_speed=1.1, descent_extra=0.32, yaw_rate=45.0, yaw_tolerance=0.0, yaw_extra=1.33),
+    # PX4 defaults (docs/sitl.md): MPC_TKO_SPEED 1.5, MPC_LAND_SPEED 0.7, MPC_YAWRAUTO_MAX 45, MIS_YAW_ERR 12
+    "px4": TimeModel("px4", stop_overhead=0.0, vertical_overhead=0.0, climb_speed=1.5, climb_extra=0.0, descent_speed=0.7,
+                     descent_extra=0.71, yaw_rate=45.0, yaw_tolerance=12.0, yaw_extra=0.27,
+                     max_speed=12.0),
+}
+
+
+def time_model(vehicle) -> TimeModel:
+    """The :class:`TimeModel` of ``vehicle.model`` (``"paper"`` when the vehicle has none)."""
+    return _MODELS[getattr(vehicle, "model", "paper")]
+
+
+def jerk_limited_time(length, speed: float, accel: float, jerk: float) -> np.ndarray:
+    """Seconds of the time-optimal rest-to-rest profile over ``length`` metres (|v| <= speed, |a| <= accel, |j| <= jerk).
+
+    Examples
+    --------
+    >>> round(float(jerk_limited_time(30.0, 1.1, 3.0, 4.0)), 3)  # 30 / 1.1 + 2 sqrt(1.1 / 4)
+    28.322
+    """
+    L = np.maximum(np.asarray(length, float), 0.0)
+
+    def ramp(w):  # seconds from rest to speed w and back to zero acceleration
+        return np.where(w >= accel * accel / jerk, w / accel + accel / jerk, 2.0 * np.sqrt(np.maximum(w, 0.0) / jerk))
+
+    full = L / speed + ramp(speed)
+    w_sat = (-accel / jerk + np.sqrt((accel / jerk) ** 2 + 4.0 * L / accel)) * accel / 2.0
+    w = np.where(w_sat >= accel * accel / jerk, w_sat, np.cbrt(L * L * jerk / 4.0))
+    return np.where(L >= speed * ramp(speed), full, 2.0 * ramp(w))
 
 
 def rest_to_rest_time(length, speed: float, accel: float = ACCEL) -> np.ndarray:
@@ -53,53 +179,108 @@ def rest_to_rest_time(length, speed: float, accel: float = ACCEL) -> np.ndarray:
     return np.where(L >= ramp, L / speed + speed / accel, 2.0 * np.sqrt(L / accel))
 
 
-def flight_time_parts(polyline, stops, vehicle, *, hold=None, takeoff: bool = True, landing: bool = True) -> dict:
-    """The terms of :func:`estimate_flight_time`, in seconds: ``takeoff``, ``legs``, ``holds``, ``settle``, ``landing``, ``total``."""
+def _turns(yaw, n: int) -> np.ndarray:
+    """Degrees the heading turns on arriving at each vertex (0 where unknown)."""
+    if yaw is None:
+        return np.zeros(n)
+    y = np.asarray(yaw, float).reshape(-1)
+    if y.shape != (n,):
+        raise ValueError(f"yaw: one heading per polyline vertex expected ({n}), got {y.shape}")
+    prev = np.concatenate([[np.nan], y[:-1]])
+    d = np.abs((y - prev + 180.0) % 360.0 - 180.0)
+    return np.where(np.isfinite(d), d, 0.0)
+
+
+def _px4_segments(p, rest, acc, speed) -> np.ndarray:
+    """Seconds of each segment ``p[k] -> p[k + 1]`` as the PX4 model's reference flies it."""
+    import sitl  # the simulator's own trajectory planner, so the estimate and the flight agree
+    from sitl import px4
+
+    P = sitl.QuadrotorParams.preset("px4").packed()
+    return px4.timeline(np.ascontiguousarray(p[1:]), rest[1:].astype(np.int64), np.full(len(p) - 1, acc),
+                        float(speed), P, p[0].copy(), True)
+
+
+def _leg_seconds(tm: TimeModel, p, seg, rest, lo, hi, speed, vehicle) -> tuple[float, np.ndarray, np.ndarray]:
+    """(seconds of the horizontal part, seconds of each stop leg, seconds of each leg's last segment)."""
+    cuts = np.flatnonzero(rest[lo : hi + 1]) + lo
+    if len(cuts) < 2:
+        return 0.0, np.zeros(0), np.zeros(0)
+    if tm.name == "px4":
+        times = _px4_segments(p[: hi + 1], rest[: hi + 1], float(getattr(vehicle, "acceptance_radius", 0.3)), speed)
+        per_seg = times[lo:hi]  # segments lo -> lo + 1 ... hi - 1 -> hi
+        cum = np.concatenate([[0.0], np.cumsum(per_seg)])
+        legs = np.diff(cum[cuts - lo])
+        last = per_seg[cuts[1:] - lo - 1] if len(cuts) > 1 else np.zeros(0)
+        return float(legs.sum()), legs, last
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    legs = tm.leg(np.diff(cum[cuts]), speed)
+    last = tm.leg(seg[cuts[1:] - 1], speed) if len(cuts) > 1 else np.zeros(0)
+    return float(legs.sum()), legs, last
+
+
+def flight_time_parts(polyline, stops, vehicle, *, hold=None, takeoff: bool = True, landing: bool = True,
+                      yaw=None) -> dict:
+    """The terms of :func:`estimate_flight_time`, in seconds.
+
+    Keys: ``takeoff``, ``legs`` (travel between rest vertices), ``holds``,
+    ``settle`` (per-stop overhead), ``turns`` (waits for the heading at
+    stops), ``landing``, ``total``, and ``model``.
+    """
+    tm = time_model(vehicle)
     p = np.asarray(polyline, float).reshape(-1, 3)
     n = len(p)
+    zero = {"takeoff": 0.0, "legs": 0.0, "holds": 0.0, "settle": 0.0, "turns": 0.0, "landing": 0.0, "total": 0.0,
+            "model": tm.name}
     if n < 2:
-        return {"takeoff": 0.0, "legs": 0.0, "holds": 0.0, "landing": 0.0, "total": 0.0}
+        return zero
     stops = np.zeros(n, bool) if stops is None else np.asarray(stops, bool).copy()
     if stops.shape != (n,):
         raise ValueError(f"stops: one flag per polyline vertex expected ({n}), got {stops.shape}")
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    speed = float(vehicle.max_speed)
+    speed = tm.speed(vehicle)
     t_up = t_down = 0.0
     lo, hi = 0, n - 1  # vertex range of the horizontal part
     if takeoff:
-        t_up = float(rest_to_rest_time(seg[0], min(speed, CLIMB_SPEED)))
+        t_up = tm.climb(seg[0], speed)
         lo = 1
     if landing and hi > lo:
-        t_down = float(rest_to_rest_time(seg[-1], min(speed, DESCENT_SPEED)))
+        t_down = tm.descent(seg[-1], speed)
         hi = n - 2
     rest = stops.copy()
     rest[lo] = rest[hi] = True
-    cuts = np.flatnonzero(rest[lo : hi + 1]) + lo
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    stretch = np.diff(cum[cuts])
-    t_legs = float(rest_to_rest_time(stretch, speed).sum()) if len(stretch) else 0.0
+    t_legs, legs, last = _leg_seconds(tm, p, seg, rest, lo, hi, speed, vehicle)
+    n_stops = int(stops.sum())
     if hold is None:
-        t_hold = float(vehicle.hold_time) * int(stops.sum())
+        t_hold = float(vehicle.hold_time) * n_stops
     else:
-        h = np.asarray(hold, float)
-        t_hold = float(np.where(stops, h, 0.0).sum())
-    t_settle = STOP_OVERHEAD * int(stops.sum())
-    total = t_up + t_legs + t_hold + t_settle + t_down
-    return {"takeoff": t_up, "legs": t_legs, "holds": t_hold, "settle": t_settle, "landing": t_down, "total": total}
+        t_hold = float(np.where(stops, np.asarray(hold, float), 0.0).sum())
+    cuts = np.flatnonzero(rest[lo : hi + 1]) + lo
+    ends = cuts[1:]
+    turn = _turns(yaw, n)[ends]
+    over_now = tm.overhead(p[ends] - p[cuts[:-1]]) if len(ends) else np.zeros(0)
+    waits = np.where(stops[ends], tm.turn_wait(turn, last + over_now), 0.0) if len(ends) else np.zeros(0)
+    t_turns = float(np.sum(waits))
+    over = tm.overhead(p[ends] - p[cuts[:-1]]) if len(ends) else np.zeros(0)
+    t_settle = float(np.sum(np.where(stops[ends], over, 0.0))) if len(ends) else 0.0
+    total = t_up + t_legs + t_hold + t_settle + t_turns + t_down
+    return {"takeoff": t_up, "legs": t_legs, "holds": t_hold, "settle": t_settle, "turns": t_turns,
+            "landing": t_down, "total": total, "model": tm.name}
 
 
-def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool = True, landing: bool = True) -> float:
-    """Estimated seconds to fly ``polyline``.
+def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool = True, landing: bool = True,
+                         yaw=None) -> float:
+    """Estimated seconds to fly ``polyline`` with the simulator model ``vehicle.model``.
 
-    The model: a vertical climb (first segment, at ``min(max_speed,
-    CLIMB_SPEED)``), then rest-to-rest trapezoid profiles at ``max_speed``
-    with acceleration and braking :data:`ACCEL` between consecutive rest
-    vertices (the stops, and the vertices at the top of the climb and of
-    the descent), passing other vertices at speed, a hold and
-    :data:`STOP_OVERHEAD` (settling, yawing to the camera heading) at every
-    stop, and a vertical descent (last segment, at ``min(max_speed,
-    DESCENT_SPEED)``). Corner slow-downs at pass-through vertices and gimbal
-    moves are not modelled: keep a reserve in ``max_flight_time``.
+    ``paper``: a vertical climb (first segment), then between consecutive
+    rest vertices (the stops, and the tops of the climb and of the descent)
+    L / v plus :data:`STOP_OVERHEAD` at each stop (measured: accelerating,
+    braking and settling cost 1.06 s per stop leg whatever its length);
+    other vertices are passed at speed. ``px4``: the segments timed by the
+    PX4 model's own trajectory planner (:func:`sitl.px4.timeline`: jerk
+    limits, turn speeds, stops where the altitude changes). Both: a hold at
+    every stop, a wait where the heading turn to a stop's yaw outlasts the
+    leg's last segment (``yaw``), and the descent (last segment).
 
     Parameters
     ----------
@@ -109,11 +290,14 @@ def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool =
     stops : (n,) bool
         Vertices where the vehicle stops (inspection points).
     vehicle : Vehicle
-        ``max_speed`` and ``hold_time`` are used.
+        ``max_speed``, ``hold_time``, ``acceptance_radius`` and ``model`` are used.
     hold : (n,) float, optional
         Seconds held at each stop; ``vehicle.hold_time`` at every stop when omitted.
     takeoff, landing : bool
         Whether the first / last segment is the vertical climb / descent.
+    yaw : (n,) float, optional
+        Compass heading at each vertex (degrees; NaN: none). Without it heading
+        turns are not counted.
 
     Returns
     -------
@@ -125,9 +309,55 @@ def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool =
     >>> from missionplan.scene import Vehicle
     >>> line = [[0, 0, 0], [0, 0, 1.5], [10, 0, 1.5], [0, 0, 1.5], [0, 0, 0]]
     >>> round(estimate_flight_time(line, [0, 0, 1, 0, 0], Vehicle(max_speed=1.0)), 3)
-    28.043
+    25.19
     """
-    return flight_time_parts(polyline, stops, vehicle, hold=hold, takeoff=takeoff, landing=landing)["total"]
+    return flight_time_parts(polyline, stops, vehicle, hold=hold, takeoff=takeoff, landing=landing,
+                             yaw=yaw)["total"]
+
+
+def polyline_yaw(mission) -> np.ndarray:
+    """Compass heading at each vertex of ``mission.polyline`` (NaN: none); the take-off faces the first waypoint."""
+    yaw = np.asarray(mission.yaw, float)
+    return np.r_[np.nan, yaw[0] if len(yaw) else np.nan, yaw, np.nan]
+
+
+def path_headings(scene, path, path_point) -> np.ndarray:
+    """Heading at every vertex of ``path`` (the first faces like the second: the take-off)."""
+    from .core import path_yaw  # the mission's own headings (core imports this module's users, not this module)
+
+    y = path_yaw(scene, path, path_point)
+    return np.r_[y[0] if len(y) else np.nan, y]
+
+
+def path_flight_time(scene, path, path_point) -> float:
+    """Estimated seconds of a tour or sortie ``path`` (depot to depot, as :attr:`Plan.path`), climb and landing included.
+
+    The headings are the ones :func:`missionplan.mission.from_plan` gives its
+    mission, so this is the estimate of the mission that flies ``path``.
+    """
+    path = np.asarray(path, float).reshape(-1, 3)
+    pp = np.asarray(path_point, int)
+    start = np.asarray(scene.start, float)
+    poly = np.vstack([start, path, start])
+    yaw = np.r_[np.nan, path_headings(scene, path, pp), np.nan]
+    return estimate_flight_time(poly, np.r_[False, pp >= 0, False], scene.vehicle, yaw=yaw)
+
+
+def stretch_time(scene, pts, path_point, yaw=None) -> float:
+    """Estimated seconds of one rest-to-rest stretch ``pts`` (no climb, landing or hold).
+
+    Stretches that meet at rest add up to :func:`path_flight_time` minus the
+    holds, climb and landing. ``path_point`` marks the stops (>= 0);
+    ``yaw`` the headings, by default those of :func:`path_flight_time`.
+    """
+    pts = np.asarray(pts, float).reshape(-1, 3)
+    pp = np.asarray(path_point, int)
+    if yaw is None:
+        yaw = path_headings(scene, pts, pp) if len(pts) > 1 else None
+    stops = pp >= 0
+    stops[0] = False  # the stop the stretch starts from belongs to the stretch before
+    return estimate_flight_time(pts, stops, scene.vehicle, hold=np.zeros(len(pts)), takeoff=False, landing=False,
+                                yaw=yaw)
 
 
 def mission_item_count(n_waypoints: int, n_stops: int, camera=None, gimbal: bool = False) -> int:

@@ -116,13 +116,13 @@ def global_weights(scene, lengths: np.ndarray) -> np.ndarray:
 
 def _simulate(scene, polylines) -> np.ndarray:
     """Simulated seconds (plus hold) of each polyline from rest to a stop; NaN -> trapezoid time."""
-    from ..simulate import simulated_leg_times
+    from ..simulate import model_params, simulated_leg_times
     from .paths import polyline_length
 
     v = scene.vehicle
     if not polylines:
         return np.zeros(0)
-    t = simulated_leg_times(polylines, v.max_speed, v.acceptance_radius)
+    t = simulated_leg_times(polylines, v.max_speed, v.acceptance_radius, params=model_params(None, scene))
     bad = np.flatnonzero(~np.isfinite(t))
     if len(bad):
         log.warning("cost: simulated: %d legs did not finish in the simulator; using their trapezoid time", len(bad))

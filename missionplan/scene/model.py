@@ -44,6 +44,9 @@ class Vehicle:
     ``max_flight_time`` (s per battery, reserve included) and ``max_items``
     (autopilot mission size limit) are optional; ``None`` means unlimited.
     ``autopilot`` (``"px4"`` or ``"ardupilot"``) picks the MAVLink item layout.
+    ``model`` is the simulator model the flight-time estimate and
+    ``planner.cost: simulated`` stand for: ``"paper"`` or ``"px4"``
+    (:meth:`sitl.QuadrotorParams.preset`).
     """
 
     max_speed: float = 1.1
@@ -53,6 +56,7 @@ class Vehicle:
     max_flight_time: float | None = None
     max_items: int | None = None
     autopilot: str = "px4"
+    model: str = "paper"
 
 
 @dataclass(frozen=True)

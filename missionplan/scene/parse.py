@@ -187,7 +187,7 @@ def _check_rules(obstacles, mesh_fields, start, points, ground, clearance, geofe
 def _vehicle(raw) -> Vehicle:
     v = P.mapping(raw, "vehicle", optional=True)
     P.check_keys(v, ("max_speed", "clearance", "acceptance_radius", "hold_time", "max_flight_time", "max_items",
-                     "autopilot"), "vehicle")
+                     "autopilot", "model"), "vehicle")
     kw: dict = {}
     for key in ("max_speed", "clearance", "acceptance_radius"):
         if key in v:
@@ -200,6 +200,8 @@ def _vehicle(raw) -> Vehicle:
         kw["max_items"] = P.integer(v["max_items"], "vehicle.max_items", minimum=4)
     if "autopilot" in v:
         kw["autopilot"] = P.choice(v["autopilot"], "vehicle.autopilot", ("px4", "ardupilot"))
+    if "model" in v:
+        kw["model"] = P.choice(v["model"], "vehicle.model", ("paper", "px4"))
     return Vehicle(**kw)
 
 

@@ -17,7 +17,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import MissionPlanError
-from ..mission.estimate import CLIMB_SPEED, DESCENT_SPEED, STOP_OVERHEAD, estimate_flight_time, rest_to_rest_time
+from ..mission.estimate import path_headings, path_flight_time, stretch_time, time_model
 
 __all__ = ["DEPOT", "Sortie", "split_sorties", "SortieError"]
 
@@ -124,28 +124,30 @@ def split_sorties(path, path_point, scene, leg: Callable | None = None, *, gimba
     if gimbal is None:
         gimbal = scene.camera is not None
     per_stop = int(bool(gimbal)) + int(scene.camera is not None and bool(scene.camera.trigger))
-    speed = float(v.max_speed)
-    hold = float(v.hold_time) + STOP_OVERHEAD  # per stop: the hold and the settling (see estimate_flight_time)
+    hold = float(v.hold_time)  # per stop; settling and heading turns are in the stretch times
+    tm = time_model(v)
+    speed = tm.speed(v)
 
     vidx, order = _stretches(path, path_point)
     k = len(order)
     if k == 0:
         raise SortieError("tour: no inspection point to split")
-    climb = float(rest_to_rest_time(depot[2] - start[2], min(speed, CLIMB_SPEED)))
-    descent = float(rest_to_rest_time(depot[2] - start[2], min(speed, DESCENT_SPEED)))
-    def length(pl):
-        return float(np.linalg.norm(np.diff(pl, axis=0), axis=1).sum()) if len(pl) > 1 else 0.0
-
+    climb = tm.climb(depot[2] - start[2], speed)
+    descent = tm.descent(depot[2] - start[2], speed)
     # The tour's own legs between consecutive points: time and waypoints they add.
-    mid_t = np.array([float(rest_to_rest_time(length(path[vidx[t] : vidx[t + 1] + 1]), speed)) for t in range(k - 1)])
+    yaw = path_headings(scene, path, path_point)
+
+    def stretch(a, b):  # tour vertices a..b, at rest at both ends
+        return stretch_time(scene, path[a : b + 1], path_point[a : b + 1], yaw[a : b + 1])
+
+    mid_t = np.array([stretch(vidx[t], vidx[t + 1]) for t in range(k - 1)])
     mid_w = np.diff(vidx).astype(float)  # waypoints added (transit + the next point)
     S_t = np.concatenate([[0.0], np.cumsum(mid_t)])
     S_w = np.concatenate([[0.0], np.cumsum(mid_w)])
 
     own_in = path[: vidx[0] + 1]
     own_out = path[vidx[-1] :]
-    whole_t = climb + float(rest_to_rest_time(length(own_in), speed)) + S_t[-1] + hold * k \
-        + float(rest_to_rest_time(length(own_out), speed)) + descent
+    whole_t = climb + stretch(0, vidx[0]) + S_t[-1] + hold * k + stretch(vidx[-1], len(path) - 1) + descent
     whole_items = 3 + (len(path) - 1) + per_stop * k
     if whole_t <= max_t and whole_items <= max_n:
         return [_sortie(path, path_point, scene, per_stop, "last")]
@@ -158,8 +160,10 @@ def split_sorties(path, path_point, scene, leg: Callable | None = None, *, gimba
         b = own_out if t == k - 1 else np.asarray(leg(int(order[t]), DEPOT), float).reshape(-1, 3)
         legs_in.append(a)
         legs_out.append(b)
-    in_t = np.array([float(rest_to_rest_time(length(a), speed)) for a in legs_in])
-    out_t = np.array([float(rest_to_rest_time(length(b), speed)) for b in legs_out])
+    in_t = np.array([stretch(0, vidx[0]) if t == 0 else
+                     stretch_time(scene, a, np.r_[np.full(len(a) - 1, -1), order[t]]) for t, a in enumerate(legs_in)])
+    out_t = np.array([stretch(vidx[-1], len(path) - 1) if t == k - 1 else
+                      stretch_time(scene, b, np.full(len(b), -1)) for t, b in enumerate(legs_out)])
     in_w = np.array([len(a) - 1 for a in legs_in], float)  # depot excluded, the point included
     out_w = np.array([len(b) - 1 for b in legs_out], float)  # the point excluded, depot included
 
@@ -222,8 +226,7 @@ def split_sorties(path, path_point, scene, leg: Callable | None = None, *, gimba
 def _sortie(path, path_point, scene, per_stop, reason) -> Sortie:
     start = np.asarray(scene.start, float)
     poly = np.vstack([start, path, start])
-    stops = np.concatenate([[False], path_point >= 0, [False]])
-    t = estimate_flight_time(poly, stops, scene.vehicle)
+    t = path_flight_time(scene, path, path_point)
     k = int((path_point >= 0).sum())
     return Sortie(
         order=path_point[path_point >= 0].copy(),

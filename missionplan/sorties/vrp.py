@@ -14,11 +14,11 @@ The VRP's costs
 ---------------
 Every inspection point is a stop, so each leg is flown rest to rest:
 
-* arc duration ``a -> b``: :func:`~missionplan.mission.estimate.rest_to_rest_time` of
+* arc duration ``a -> b``: :meth:`~missionplan.mission.estimate.TimeModel.leg` (the scene's ``vehicle.model``) of
   the leg's length at ``max_speed`` (the braking and re-acceleration
   overhead of each stop is in it), plus the take-off climb on arcs leaving
   the depot and the landing descent on arcs entering it;
-* service duration at each point: ``hold_time`` plus ``field.STOP_OVERHEAD`` (settling);
+* service duration at each point: ``hold_time`` plus the model's ``stop_overhead`` (settling);
 * route duration limit: ``vehicle.max_flight_time``;
 * route "distance": the mission items the route adds (a waypoint per leg
   vertex, and the gimbal and photo items of each stop), limited to
@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mission.estimate import CLIMB_SPEED, DESCENT_SPEED, STOP_OVERHEAD, estimate_flight_time, rest_to_rest_time
+from ..mission.estimate import path_flight_time, time_model
 from .split import DEPOT, Sortie
 
 __all__ = ["VrpResult", "vrp_sorties", "iteration_budget", "NEIGHBOURS", "FAR_FACTOR", "TIME_LIMIT", "ITERATIONS", "NEAR_LIMIT"]
@@ -62,6 +62,10 @@ FAR_FACTOR = 1.1
 #: No wall-clock cap: a cap would make the result depend on the machine's
 #: speed, and the same scene and seed must give the same mission. The
 #: iteration budget (:func:`iteration_budget`) bounds the time instead.
+#: The VRP plans each route within this fraction of ``max_flight_time``: its arc
+#: durations take every arc as flown straight (heading turns included), and the
+#: re-estimate with the real legs must still fit.
+SHIFT_MARGIN = 0.97
 TIME_LIMIT = None
 #: A VRP route within this fraction of a limit is reported as ended by it.
 NEAR_LIMIT = 0.95
@@ -109,6 +113,24 @@ class VrpResult:
     iterations: int
 
 
+def _turn_waits(scene, tm, travel) -> np.ndarray:
+    """Seconds point b waits for its heading after point a, as if flown straight (the routes are re-estimated)."""
+    from ..mission.core import point_yaw
+
+    from ..geometry.surfaces import compass_heading
+
+    def angle(a, b):
+        d = np.abs((b - a + 180.0) % 360.0 - 180.0)
+        return np.where(np.isfinite(d), d, 0.0)
+
+    X = np.asarray(scene.points, float)
+    yaw = point_yaw(scene, np.arange(len(X)), np.nan)
+    chord = compass_heading((X[None, :, :] - X[:, None, :]).reshape(-1, 3)).reshape(len(X), len(X))
+    # from a's heading (a straight arc), or from the arc's own heading (an arc through transit vertices)
+    turn = np.maximum(angle(yaw[:, None], yaw[None, :]), angle(chord, yaw[None, :]))
+    return tm.turn_wait(turn, travel + tm.stop_overhead)
+
+
 def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_LIMIT, iterations: int | None = None,
                 neighbours: int = NEIGHBOURS) -> VrpResult:
     """Solve the sortie problem of ``plan`` as a VRP, warm-started from ``split``.
@@ -143,9 +165,12 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_L
     k = len(scene.points)
     speed = float(v.max_speed)
     rise = float(scene.depot[2] - scene.start[2])
-    climb = float(rest_to_rest_time(rise, min(speed, CLIMB_SPEED)))
-    descent = float(rest_to_rest_time(rise, min(speed, DESCENT_SPEED)))
-    dur = rest_to_rest_time(L, speed)
+    tm = time_model(v)
+    speed = tm.speed(v)
+    climb = tm.climb(rise, speed)
+    descent = tm.descent(rise, speed)
+    dur = tm.leg(L, speed)
+    dur[1:, 1:] += _turn_waits(scene, tm, dur[1:, 1:])
     dur[0, 1:] += climb
     dur[1:, 0] += descent
     np.fill_diagonal(dur, 0.0)
@@ -161,13 +186,13 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_L
     t1 = time.perf_counter()
     X = np.vstack([scene.depot[None], scene.points])
     locations = [pyvrp.Location(x=float(p[0]), y=float(p[1])) for p in X]
-    hold_ms = int(round((float(v.hold_time) + STOP_OVERHEAD) * _MS))
+    hold_ms = int(round((float(v.hold_time) + tm.stop_overhead) * _MS))
     clients = [pyvrp.Client(location=i + 1, service_duration=hold_ms) for i in range(k)]
     depots = [pyvrp.Depot(location=0)]
     fleet = min(k, 2 * len(split) + 2)
     vt = pyvrp.VehicleType(
         num_available=fleet,
-        shift_duration=int(round(max_t * _MS)) if math.isfinite(max_t) else np.iinfo(np.int64).max,
+        shift_duration=int(round(SHIFT_MARGIN * max_t * _MS)) if math.isfinite(max_t) else np.iinfo(np.int64).max,
         max_distance=int(max_n - 3) if math.isfinite(max_n) else np.iinfo(np.int64).max,
         unit_distance_cost=0,
         unit_duration_cost=1,
@@ -290,7 +315,7 @@ def _route_sortie(plan, route, clear, known, per_stop) -> Sortie:
     path_point = np.array(labels, int)
     start = np.asarray(scene.start, float)
     poly = np.vstack([start, path, start])
-    t = estimate_flight_time(poly, np.concatenate([[False], path_point >= 0, [False]]), scene.vehicle)
+    t = path_flight_time(scene, path, path_point)
     return Sortie(
         order=np.asarray(route, int),
         path=path,

@@ -44,7 +44,7 @@ from ..geometry.fclshapes import fcl_convex, fcl_segment
 
 from ..errors import MissionFileError
 from ..export.items import item_stops
-from ..mission.estimate import estimate_flight_time, mission_item_count
+from ..mission.estimate import estimate_flight_time, mission_item_count, polyline_yaw
 
 __all__ = ["CheckRow", "CheckReport", "check_mission", "read_plan_fence", "leg_clearances", "TOLERANCE", "FENCE_STEP"]
 
@@ -128,6 +128,7 @@ class _Flown:
     has_takeoff: bool
     land: np.ndarray | None
     rtl: bool
+    yaw: np.ndarray | None = None  # compass heading per polyline vertex (NaN: none), for the estimate
 
 
 def _from_mission(m, scene) -> _Flown:
@@ -143,7 +144,7 @@ def _from_mission(m, scene) -> _Flown:
     hold = np.concatenate([[0.0, 0.0], np.asarray(m.hold, float), [0.0]])
     probe = m if m.origin is not None else dataclasses.replace(m, origin=Origin(0.0, 0.0, 0.0))
     n_items = len(mission_items(probe)) if len(pos) else mission_item_count(0, 0)
-    return _Flown(start, poly, labels, stops, hold, pos, n_items, True, start, False)
+    return _Flown(start, poly, labels, stops, hold, pos, n_items, True, start, False, polyline_yaw(m))
 
 
 def _from_flight_plan(fp, scene) -> _Flown:
@@ -165,8 +166,12 @@ def _from_flight_plan(fp, scene) -> _Flown:
     hold = np.zeros(len(poly))
     stops[1 + head : 1 + head + len(pos)] = wp_stop
     hold[1 + head : 1 + head + len(pos)] = linger
+    yaw = np.full(len(poly), np.nan)
+    yaw[1 + head : 1 + head + len(pos)] = np.asarray(fp.yaw, float)
+    if head and len(pos):
+        yaw[1] = yaw[2]  # the take-off faces the first waypoint's heading (missionplan.simulate)
     return _Flown(start, poly, tuple(labels), stops, hold, pos, len(fp.items), fp.takeoff is not None,
-                  None if fp.land is None else np.asarray(fp.land, float), bool(fp.rtl))
+                  None if fp.land is None else np.asarray(fp.land, float), bool(fp.rtl), yaw)
 
 
 # ----------------------------------------------------------------------------
@@ -422,7 +427,7 @@ def check_mission(mission, scene, *, fence: dict | None = None, tolerance: float
         rows.append(CheckRow("items", f.items <= max_items, f"{f.items} items, limit vehicle.max_items {max_items}"))
 
     t = estimate_flight_time(f.polyline, f.stops, scene.vehicle, hold=f.hold,
-                             takeoff=f.has_takeoff, landing=f.land is not None)
+                             takeoff=f.has_takeoff, landing=f.land is not None, yaw=f.yaw)
     limit = scene.vehicle.max_flight_time
     if limit is None:
         rows.append(CheckRow("flight time", True, f"about {t:.0f} s (the scene sets no vehicle.max_flight_time)"))
