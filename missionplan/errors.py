@@ -7,6 +7,8 @@ valid input that cannot be planned or flown.
 
 from __future__ import annotations
 
+import reprlib
+
 __all__ = [
     "MissionPlanError",
     "SceneError",
@@ -116,8 +118,14 @@ class LinkError(MissionPlanError):
     exit_code = 1
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict = 2, 4, 4, 4
+_REPR.maxstring, _REPR.maxlong, _REPR.maxother = 50, 30, 50
+
+
 def _short(value: object, limit: int = 60) -> str:
-    text = repr(value)
+    """A bounded repr: never formats a whole large value (an expanded alias bomb, a 400-digit integer)."""
+    text = _REPR.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

@@ -3,16 +3,45 @@
 from __future__ import annotations
 
 import contextlib
+import json
+import math
 import sys
 
 import typer
 from rich.console import Console
+from typer._click import exceptions as click_errors  # typer 0.2x vendors click: its exceptions live here
 
 from ..errors import MissionPlanError
 
-__all__ = ["app", "stderr", "stdout", "fail_cleanly"]
+__all__ = ["app", "stderr", "stdout", "fail_cleanly", "json_text"]
+
+
+class _OneLineErrors(typer.core.TyperGroup):
+    """Usage errors (a bad option value, a missing file) as one ``error:`` line, exit 2.
+
+    Click draws a usage box for them; every other error of ours is one line,
+    so these are too.
+    """
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        try:
+            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except click_errors.NoArgsIsHelpError as exc:
+            typer.echo(exc.ctx.get_help() if exc.ctx is not None else str(exc))
+            sys.exit(0)
+        except click_errors.ClickException as exc:
+            print(f"error: {exc.format_message()}", file=sys.stderr)
+            sys.exit(exc.exit_code)
+        except typer.Abort:
+            print("aborted", file=sys.stderr)
+            sys.exit(1)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
 
 app = typer.Typer(
+    cls=_OneLineErrors,
     name="missionplan",
     help="Plan drone inspection missions around convex obstacles, export them for "
     "QGroundControl / PX4, and fly them in a built-in simulator.",
@@ -46,6 +75,22 @@ def fail_cleanly():
             raise
         stderr.print("interrupted", markup=False)
         raise typer.Exit(130) from None
+
+
+def _finite(obj):
+    """``obj`` with every non-finite float replaced by None (JSON has no Infinity or NaN)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def json_text(obj, **kw) -> str:
+    """Strict JSON of ``obj`` (``--json`` output): inf and nan become null."""
+    return json.dumps(_finite(obj), allow_nan=False, **kw)
 
 
 def version_callback(value: bool) -> None:

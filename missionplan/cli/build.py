@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 from enum import Enum
 from pathlib import Path
@@ -12,7 +11,7 @@ from typing import Annotated, Optional
 import typer
 
 from ..errors import ExportError
-from .app import app, fail_cleanly, stderr, stdout
+from .app import app, fail_cleanly, json_text, stderr, stdout
 from .progress import build_progress
 
 
@@ -177,7 +176,7 @@ def build(
     scene: Annotated[Path, typer.Argument(help="Scene YAML file (see the README's scene format).")],
     output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Mission file to write: .plan (QGroundControl) or .waypoints (QGC WPL 110).", rich_help_panel="Output")] = None,
     flat: Annotated[bool, typer.Option("--flat", help="Plan with the paper's non-hierarchical variant (one roadmap, one TSP).", rich_help_panel="Planner")] = False,
-    seed: Annotated[Optional[int], typer.Option("--seed", min=0, help="Override planner.seed.", rich_help_panel="Planner")] = None,
+    seed: Annotated[Optional[int], typer.Option("--seed", min=0, max=2**63 - 1, help="Override planner.seed (0 to 2^63 - 1, as in the scene).", rich_help_panel="Planner")] = None,
     no_refine: Annotated[bool, typer.Option("--no-refine", help="Skip the global re-ordering pass (the paper's plain Algorithm 1).", rich_help_panel="Planner")] = False,
     view: Annotated[Optional[Path], typer.Option("--view", help="Also write a 3-D view: .html (interactive) or .png.", rich_help_panel="Output")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the report as one JSON object on stdout.", rich_help_panel="Output")] = False,
@@ -259,6 +258,6 @@ def build(
             outputs.append(view)
         report = plan_report(p, mission, n_items, outputs, sorties=sortie_rows, sortie_choice=choice)
         if json_out:
-            stdout.print(json.dumps(report.as_dict(), sort_keys=True), markup=False)
+            stdout.print(json_text(report.as_dict(), sort_keys=True), markup=False)
         else:
             stdout.print(report.summary(), markup=False)

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from ..errors import MissionFileError
-from .app import app, fail_cleanly, stdout
+from .app import app, fail_cleanly, stdout, json_text
 
 __all__ = ["check"]
 
@@ -38,7 +37,7 @@ def check(
         fp = load_flight_plan(mission, origin=sc.origin)
         report = check_mission(fp, sc, fence=read_plan_fence(mission))
     if json_out:
-        typer.echo(json.dumps({"mission": str(mission), "scene": str(scene), **report.to_dict()}, indent=2))
+        typer.echo(json_text({"mission": str(mission), "scene": str(scene), **report.to_dict()}, indent=2))
     else:
         from rich.table import Table
         from rich.text import Text

@@ -18,14 +18,13 @@ It prints its own report and raises MissionPlanError on failure.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from ..errors import ExportError, MissionFileError, MissionPlanError
-from .app import app, fail_cleanly, is_tty, stderr, stdout
+from .app import app, fail_cleanly, is_tty, stderr, stdout, json_text
 
 __all__ = ["fly"]
 
@@ -145,7 +144,7 @@ def fly(
             out = result.summary()
             out["mission"] = label
             out["clearance_limit"] = SAFETY_FRACTION * scn.vehicle.clearance if scn is not None else None
-            typer.echo(json.dumps(out, sort_keys=True, allow_nan=False))
+            typer.echo(json_text(out, sort_keys=True))
         else:
             stdout.print(_summary_table(result, label, scn))
             if scn is None:

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from ..errors import MissionPlanError, SceneError
-from .app import app, fail_cleanly, stderr, stdout
+from .app import app, fail_cleanly, stderr, stdout, json_text
 
 __all__ = ["sitl", "parse_home"]
 
@@ -56,7 +55,7 @@ def sitl(
                      markup=False)
         vehicle.run(should_stop=lambda: flight["end"])
         if exit_after_landing:
-            stdout.print(json.dumps(flight["record"], sort_keys=True), markup=False)
+            stdout.print(json_text(flight["record"], sort_keys=True), markup=False)
 
 
 def _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_landing):
