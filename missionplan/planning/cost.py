@@ -33,6 +33,7 @@ import logging
 
 import numpy as np
 
+from ..mission.estimate import ACCEL
 from .paths import walk_predecessors
 
 __all__ = ["zone_weights", "global_weights", "simulated_zone_legs", "alternative_chains", "leg_accel",
@@ -53,10 +54,9 @@ MAX_STRETCH = 1.5
 
 
 def leg_accel() -> float:
-    """The braking acceleration of :class:`sitl.QuadrotorParams` (m/s^2) used by ``cost: time``."""
-    import sitl
-
-    return float(sitl.QuadrotorParams().brake_accel)
+    """The acceleration and braking (m/s^2) of ``cost: time``: the flight-time estimate's own
+    (:data:`missionplan.mission.estimate.ACCEL`), so the tour is ordered by the time the report estimates."""
+    return float(ACCEL)
 
 
 def _trapezoid(scene, lengths: np.ndarray) -> np.ndarray:
