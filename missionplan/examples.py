@@ -6,7 +6,9 @@ surface); :func:`gas_station` is its Fig. 1 (a canopy on four columns, fuel
 pumps under it, a shop with a gable roof), and uses all three obstacle
 forms. Both return a plain scene mapping that :func:`~missionplan.scene.parse_scene`
 accepts; ``python -m missionplan.examples [--out DIR]`` writes them as
-``bridge.yaml`` and ``gas_station.yaml`` (default folder: ``missions``).
+``bridge.yaml`` and ``gas_station.yaml`` (default folder: ``missions``), and
+the mesh scenes of :mod:`missionplan.mesh_examples` with their model files
+(``arch_bridge.yaml`` + ``.stl``, ``truss_tower.yaml`` + ``.obj``).
 
 Coordinates are local ENU metres (x east, y north, z up).
 """
@@ -246,7 +248,9 @@ _GENERATED = (
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Write ``bridge.yaml`` and ``gas_station.yaml`` into ``--out`` (default ``missions``)."""
+    """Write ``bridge.yaml``, ``gas_station.yaml`` and the mesh scenes (with their models) into ``--out``."""
+    from .mesh_examples import arch_bridge, truss_tower
+
     parser = argparse.ArgumentParser(prog="python -m missionplan.examples", description=main.__doc__)
     parser.add_argument("--out", default="missions", help="folder to write into (default: missions)")
     args = parser.parse_args(argv)
@@ -257,6 +261,11 @@ def main(argv: list[str] | None = None) -> int:
     }
     for filename, (scene, call) in files.items():
         write_atomic(out / filename, dump(scene, _GENERATED.format(call=call)))
+    for make in (arch_bridge, truss_tower):  # mesh scenes: the model file beside the scene
+        scene, model = make()
+        write_atomic(out / scene["obstacles"][0]["mesh"]["file"], model)
+        call = f"missionplan.mesh_examples.{make.__name__}()"
+        write_atomic(out / f"{make.__name__}.yaml", dump(scene, _GENERATED.format(call=call)))
     return 0
 
 

@@ -23,7 +23,12 @@ class PlanReport:
     split into sorties. ``coverage`` (``targets_m2``, ``coverable_m2``,
     ``covered_m2``, ``fraction``, ``min_views``, ``viewpoints``, ``uncovered``:
     see :class:`missionplan.coverage.CoverageResult`) only for a scene with a
-    ``coverage`` section.
+    ``coverage`` section. ``meshes``
+    (one dict per mesh obstacle: ``name``, ``file``, ``faces``, ``handling``
+    "solid" or "thin shell", ``parts``, ``margin``, ``concavity``,
+    ``min_distance`` certified against its triangles) and ``mesh_run`` (per
+    mesh: ``decompose`` and ``certify`` seconds, ``cached``) only for scenes
+    with mesh obstacles.
     """
 
     scene: str
@@ -46,10 +51,12 @@ class PlanReport:
     sorties: list | None = None
     sortie_choice: dict | None = None
     coverage: dict | None = None
+    meshes: list | None = None
+    mesh_run: dict | None = None
 
     def as_dict(self) -> dict:
         d = asdict(self)
-        for key in ("sorties", "sortie_choice", "coverage"):  # absent when the tour is one mission / no coverage
+        for key in ("sorties", "sortie_choice", "coverage", "meshes", "mesh_run"):  # absent when the tour is one mission / no coverage
             if d[key] is None:
                 del d[key]
         return d
@@ -87,6 +94,12 @@ class PlanReport:
             lines.append(f"coverage       {100 * c['fraction']:.2f} % of {c['coverable_m2']:.1f} m2 coverable "
                          f"({c['targets_m2']:.1f} m2 targets) with {c['min_views']}+ views, {c['viewpoints']} viewpoints"
                          + (f"; uncovered: {short}" + (" ..." if len(c["uncovered"]) > 4 else "") if short else ""))
+        for m in self.meshes or ():
+            run = (self.mesh_run or {}).get(m["name"], {})
+            made = "cached" if run.get("cached") else f"decomposed in {run.get('decompose', 0):.1f} s"
+            lines.append(f"mesh           {m['name']} ({m['file']}): {m['faces']} faces, {m['handling']}, "
+                         f"{m['parts']} convex parts (+{1000 * m['margin']:.1f} mm to contain it), {made}; "
+                         f"certified nearest leg {m['min_distance']:.3f} m in {run.get('certify', 0):.2f} s")
         lines += [f"wrote          {o}" for o in self.outputs]
         return "\n".join(lines)
 
@@ -100,7 +113,8 @@ def mission_flight_time(mission, vehicle) -> float:
     return estimate_flight_time(mission.polyline, stops, vehicle, hold=hold, yaw=polyline_yaw(mission))
 
 
-def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie_choice=None) -> PlanReport:
+def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie_choice=None,
+                meshes=None) -> PlanReport:
     """Collect the report of a plan and the mission made from it."""
     scene = plan.scene
     v = scene.vehicle
@@ -126,4 +140,6 @@ def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie
         sorties=None if sorties is None else [dict(s) for s in sorties],
         sortie_choice=None if sortie_choice is None else dict(sortie_choice),
         coverage=None if getattr(plan, "coverage", None) is None else plan.coverage.as_dict(),
+        meshes=None if meshes is None else meshes[0],
+        mesh_run=None if meshes is None else meshes[1],
     )

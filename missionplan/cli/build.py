@@ -171,6 +171,15 @@ def _split_reason(p, scene) -> str:
     return "; ".join(why)
 
 
+def _mesh_rows(scene, missions):
+    """The report's rows of each mesh (certified nearest leg over all missions); ``None`` without meshes."""
+    if not scene.meshes:
+        return None
+    from ..verify.mesh import certify_missions, mesh_report
+
+    return mesh_report(scene, certify_missions(missions, scene))
+
+
 @app.command()
 def build(
     scene: Annotated[Path, typer.Argument(help="Scene YAML file (see the README's scene format).")],
@@ -185,6 +194,7 @@ def build(
     workers: Annotated[Optional[int], typer.Option("--workers", min=1, help="Processes planning the zones (default: the cores; 1: in-process). Same mission for any value.", rich_help_panel="Scale")] = None,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="Plan the zones on a Dask distributed cluster at this address (tcp://host:8786; needs missionplan[dask]).", rich_help_panel="Scale")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display on stderr.", rich_help_panel="Output")] = False,
+    no_cache: Annotated[bool, typer.Option("--no-cache", help="Decompose mesh obstacles again, ignoring and not writing the cache.", rich_help_panel="Planner")] = False,
 ) -> None:
     """Plan the inspection tour of SCENE and write it as a mission.
 
@@ -212,7 +222,7 @@ def build(
             from ..view import view_format
 
             view_format(view)
-        sc = load_scene(scene)
+        sc = load_scene(scene, mesh_cache=not no_cache)
         if output is not None and sc.origin is None:  # refuse before planning, not after
             raise ExportError(f"origin: the scene has no `origin`; {output.suffix} files are geodetic and need it")
         params = sc.planner
@@ -256,7 +266,8 @@ def build(
 
             write_view(view, sc, plan=p, mission=mission)
             outputs.append(view)
-        report = plan_report(p, mission, n_items, outputs, sorties=sortie_rows, sortie_choice=choice)
+        report = plan_report(p, mission, n_items, outputs, sorties=sortie_rows, sortie_choice=choice,
+                             meshes=_mesh_rows(sc, missions if sorties is not None else [mission]))
         if json_out:
             stdout.print(json_text(report.as_dict(), sort_keys=True), markup=False)
         else:

@@ -3,7 +3,9 @@
 :func:`decompose` splits a :class:`~missionplan.geometry.mesh.MeshSource`
 into convex parts with CoACD (``coacd.run_coacd``; its ``threshold`` is the
 scene's ``concavity``, its ``seed`` fixed, so the parts are deterministic).
-The planner sees those parts exactly as it sees convex obstacles.
+The planner sees those parts exactly as it sees convex obstacles. A closed
+mesh is first split into its connected bodies: a convex body (its volume
+equals its hull's) is one part as it is, and only the others go to CoACD.
 
 Safety does not rest on CoACD. Its parts can sit a little inside the true
 surface, so they are **enlarged until their union provably contains every
@@ -42,7 +44,7 @@ __all__ = ["Decomposition", "decompose", "cache_folder", "containment_margin", "
            "TARGET", "MAX_DEPTH", "SLACK"]
 
 #: Bump when the decomposition or the proof changes (old cache entries are then ignored).
-VERSION = 1
+VERSION = 2
 #: Metres of enlargement accepted without splitting a triangle further.
 TARGET = 0.01
 #: Most times a triangle is split into four by the containment proof.
@@ -157,13 +159,43 @@ def enlarge(part: Polytope, margin: float) -> Polytope:
     return from_vertices(hs.intersections)
 
 
-def _make(mesh, concavity: float, preprocess: str) -> tuple[tuple, float]:
-    hulls = []
-    for v in _run_coacd(mesh, concavity, preprocess):
+def _bodies(mesh) -> list:
+    """The mesh's connected bodies as ``(vertices, faces, convex)``; the whole mesh when it is open."""
+    import trimesh  # heavy optional stack: only scenes with mesh obstacles need it
+
+    if not mesh.watertight:
+        return [(mesh.vertices, mesh.faces, False)]
+    out = []
+    for b in trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).split(only_watertight=False):
+        v, f = np.asarray(b.vertices, float), np.asarray(b.faces, np.int64)
         try:
-            hulls.append(from_vertices(v))
+            hull = from_vertices(v)
+            vol = abs(float(b.volume))
+            convex = abs(_hull_volume(hull) - vol) <= 1e-6 * max(vol, 1e-12)
         except (ValueError, QhullError):
-            continue  # a flat sliver: the proof below covers its triangles with the other parts
+            convex = False
+        out.append((v, f, convex))
+    return out
+
+
+def _hull_volume(p: Polytope) -> float:
+    t = p.vertices[p.triangles]
+    c = p.vertices.mean(axis=0)
+    return float(abs(np.einsum("ti,ti->t", t[:, 0] - c, np.cross(t[:, 1] - c, t[:, 2] - c))).sum() / 6.0)
+
+
+def _make(mesh, concavity: float, preprocess: str) -> tuple[tuple, float]:
+    """CoACD's parts of each non-convex body (a convex body is its own part), enlarged by the proven margin."""
+    from types import SimpleNamespace
+
+    hulls = []
+    for v, f, convex in _bodies(mesh):
+        vertex_sets = [v] if convex else _run_coacd(SimpleNamespace(vertices=v, faces=f), concavity, preprocess)
+        for pts in vertex_sets:
+            try:
+                hulls.append(from_vertices(pts))
+            except (ValueError, QhullError):
+                continue  # a flat sliver: the proof below covers its triangles with the other parts
     if not hulls:
         raise ValueError("CoACD gave no part with volume")
     margin = containment_margin(mesh.triangles, hulls) + SLACK

@@ -3,10 +3,11 @@
 `missionplan build` calls :func:`certify_mission` on each mission (each
 sortie) before it writes anything. The distances come from
 :data:`MEASURES`, independent of the planner's own geometry
-(:mod:`missionplan.geometry.polytope`): today one measure, python-fcl on
-the scene's convex obstacles (:func:`missionplan.verify.check.leg_clearances`).
-A new kind of obstacle (a mesh) adds its own measure to :data:`MEASURES`;
-certification takes the nearest of all.
+(:mod:`missionplan.geometry.polytope`): python-fcl on the scene's convex
+obstacles (:func:`missionplan.verify.check.leg_clearances`), and the
+original triangles of each mesh obstacle, never its convex parts
+(:func:`missionplan.verify.mesh.mesh_measure`). A new kind of obstacle adds
+its own measure to :data:`MEASURES`; certification takes the nearest of all.
 
 A leg nearer than ``vehicle.clearance - CERTIFY_TOLERANCE`` raises
 :class:`~missionplan.errors.SafetyError` naming the leg, its ends and the
@@ -41,8 +42,15 @@ def _convex_obstacles(polyline: np.ndarray, scene) -> tuple[np.ndarray, list]:
     return dist, names
 
 
+def _mesh_obstacles(polyline: np.ndarray, scene) -> tuple[np.ndarray, list]:
+    """Distances to the original triangles of the scene's mesh obstacles (:mod:`missionplan.verify.mesh`)."""
+    from .mesh import mesh_measure
+
+    return mesh_measure(polyline, scene)
+
+
 #: Every measure certification runs; append one per new obstacle kind.
-MEASURES: list[Measure] = [_convex_obstacles]
+MEASURES: list[Measure] = [_convex_obstacles, _mesh_obstacles]
 
 
 def leg_distances(polyline, scene) -> tuple[np.ndarray, list]:

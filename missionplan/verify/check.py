@@ -10,7 +10,9 @@ and the scene, and answers a field team's questions one row each:
     from python-fcl (a thin capsule along the leg against ``fcl.Convex`` of
     each obstacle), not from the planner's own clearance code; the first
     failing leg is named (index, from, to, distance, obstacle). PX4 checks
-    waypoints only, not the legs between them.
+    waypoints only, not the legs between them. A mesh obstacle is measured
+    against its original triangles (:mod:`missionplan.verify.mesh`), never
+    against the convex parts the planner used.
 ``fence``
     Every point flown lies inside an inclusion polygon of the fence and
     outside every exclusion polygon (legs sampled every
@@ -180,7 +182,10 @@ def _from_flight_plan(fp, scene) -> _Flown:
 
 
 def leg_clearances(polyline, scene, *, horizon: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Distance of every leg ``polyline[i] -> polyline[i + 1]`` to the nearest obstacle, by python-fcl.
+    """Distance of every leg ``polyline[i] -> polyline[i + 1]`` to the nearest convex obstacle, by python-fcl.
+
+    The convex parts of mesh obstacles are skipped: a mesh is measured on its
+    original triangles (:func:`missionplan.verify.mesh.mesh_measure`).
 
     Parameters
     ----------
@@ -219,6 +224,7 @@ def leg_clearances(polyline, scene, *, horizon: float | None = None) -> tuple[np
     box_d = np.linalg.norm(gap, axis=2)  # (m, o) lower bounds
     convex = {}
     req = fcl.DistanceRequest()
+    box_d[:, [j for j, o in enumerate(obs) if o.mesh is not None]] = np.inf  # meshes: on their triangles
     for i in range(m):
         cand = np.flatnonzero(box_d[i] <= horizon)
         if not len(cand):
@@ -243,7 +249,9 @@ def _fmt(x) -> str:
 
 def _clearance_row(f: _Flown, scene, tol: float) -> tuple[CheckRow, float]:
     c = float(scene.vehicle.clearance)
-    dist, which = leg_clearances(f.polyline, scene)
+    from .certify import leg_distances  # every measure build certifies with: convex obstacles, mesh triangles
+
+    dist, names = leg_distances(f.polyline, scene)
     if not scene.obstacles:
         return CheckRow("clearance", True, "the scene has no obstacles"), math.inf
     m = len(dist)
@@ -251,7 +259,7 @@ def _clearance_row(f: _Flown, scene, tol: float) -> tuple[CheckRow, float]:
     low = float(dist.min()) if m else math.inf
     if len(bad):
         i = int(bad[0])
-        name = scene.obstacles[int(which[i])].name
+        name = names[i]
         detail = (f"leg {i + 1} of {m} ({f.labels[i]} {_fmt(f.polyline[i])} -> {f.labels[i + 1]} "
                   f"{_fmt(f.polyline[i + 1])}) "
                   + ("enters" if dist[i] == 0 else f"passes {dist[i]:.3f} m from")

@@ -27,13 +27,15 @@ CASES: dict[str, tuple[str, dict | None, tuple[str, ...], tuple[str, ...]]] = {
     "bridge-half-battery": ("missions/bridge.yaml", {"vehicle": {"max_flight_time": 340.0}}, (".plan",), ()),
     "gas-station": ("missions/gas_station.yaml", None, (".plan", ".waypoints"), ()),
     "gas-station-camera": ("missions/gas_station.yaml", {"camera": {"trigger": True, "gimbal_pitch": "auto"}}, (".plan",), ()),
+    "arch-bridge": ("missions/arch_bridge.yaml", None, (".plan",), ()),
+    "truss-tower": ("missions/truss_tower.yaml", None, (".plan",), ()),
     "tiny": ("tests/data/scenes/tiny.yaml", None, (".plan", ".waypoints"), ()),
     "tiny-flat": ("tests/data/scenes/tiny.yaml", None, (".plan",), ("--flat",)),
     "tiny-seed": ("tests/data/scenes/tiny.yaml", None, (".plan",), ("--seed", "3")),
 }
 
 # Report fields that are measurements of this run, not results
-VOLATILE = {"timings", "outputs"}
+VOLATILE = {"timings", "outputs", "mesh_run"}
 
 
 def _merge(base: dict, over: dict) -> dict:
