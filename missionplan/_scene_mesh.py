@@ -121,11 +121,11 @@ def check_mesh_clearance(fields, start: np.ndarray, column_top: np.ndarray, poin
         obstacle and the distance; or ``...mesh.concavity`` when only the
         convex parts are in the way.
     """
-    from .geometry.meshdist import TriangleIndex
+    from .geometry.meshdist import triangle_index
     from .geometry.polytope import ObstacleSet, segments_clearance_ok
 
     for f in fields:
-        index = TriangleIndex(f.source)
+        index = triangle_index(f.source)
         _against_mesh(index, f, "start", start[None], clearance)
         _against_mesh(index, f, "inspection_points", points, clearance)
         col = float(index.segment_distances(start[None], column_top[None], exact_below=clearance + 0.05)[0])

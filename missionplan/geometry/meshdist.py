@@ -22,11 +22,23 @@ Metres, local ENU.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from .polytope import _point_segment, segment_segment_distance
 
-__all__ = ["TriangleIndex", "point_triangle_distance", "segment_triangle_distance"]
+__all__ = ["TriangleIndex", "triangle_index", "point_triangle_distance", "segment_triangle_distance"]
+
+_INDEXES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def triangle_index(mesh) -> "TriangleIndex":
+    """The :class:`TriangleIndex` of ``mesh``, built once per MeshSource (kept while the mesh lives)."""
+    index = _INDEXES.get(mesh)
+    if index is None:
+        index = _INDEXES[mesh] = TriangleIndex(mesh)
+    return index
 
 #: Radius of the capsule / sphere standing for a query in fcl, metres (added back).
 _RADIUS = 1e-5

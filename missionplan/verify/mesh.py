@@ -47,15 +47,9 @@ class MeshCertificate:
 
 
 def _indexes(scene) -> list:
-    from ..geometry.meshdist import TriangleIndex
+    from ..geometry.meshdist import triangle_index
 
-    cache = scene._prepared.setdefault("mesh_index", {})
-    out = []
-    for m in scene.meshes:
-        if m.digest not in cache:
-            cache[m.digest] = TriangleIndex(m)
-        out.append(cache[m.digest])
-    return out
+    return [triangle_index(m) for m in scene.meshes]
 
 
 def mesh_leg_distances(polyline, scene) -> np.ndarray:
