@@ -132,6 +132,8 @@ def fly(
             raise MissionFileError("fly: choose --sitl (built-in simulator) or --connect URL (a MAVLink vehicle)")
         _check_output(trajectory, "--trajectory")
         _check_output(plot, "--plot")
+        if model is not None:  # a bad --model fails before any planning or flying
+            model_params(model)
         scn, start, wps, speed, label = _inputs(mission, scene)
         params = model_params(model, scn)
         if speed > params.max_speed:

@@ -9,7 +9,7 @@ them into the weights the TSPs minimise.
     Seconds on a rest-to-rest trapezoidal speed profile
     (:func:`missionplan.simulate.trapezoid_time`): ``vehicle.max_speed``,
     accelerating and braking at the simulator's ``brake_accel``
-    (:class:`sitl.QuadrotorParams`, 1 m/s^2 by default), plus
+    (:class:`sitl.QuadrotorParams`, 2 m/s^2 by default), plus
     ``vehicle.hold_time``. Every inspection point is a stop, so every leg
     between two of them starts and ends at rest.
 ``simulated`` (the paper's Section 3.2)
