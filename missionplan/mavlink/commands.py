@@ -7,17 +7,33 @@ the commands answered); it uses the vehicle's ``mav`` encoder, ``_send``,
 
 from __future__ import annotations
 
+import logging
+import math
 import struct
 import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from .udp import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, PX4_SUB_AUTO_MISSION, Link, px4_custom_mode
+from .udp import PX4_MAIN_AUTO, PX4_SUB_AUTO_LAND, PX4_SUB_AUTO_LOITER, PX4_SUB_AUTO_MISSION, PX4_SUB_AUTO_RTL
+from .udp import Link, px4_custom_mode
 
 __all__ = ["Commands", "PARAM_INT32", "PARAM_REAL32"]
 
 PARAM_INT32 = mavlink.MAV_PARAM_TYPE_INT32
 PARAM_REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
+
+log = logging.getLogger("missionplan.sitl")
+
+# Parameters (indices) each command reads: a NaN or infinite one is DENIED.
+_PARAMS_READ = {
+    mavlink.MAV_CMD_COMPONENT_ARM_DISARM: (0,),
+    mavlink.MAV_CMD_DO_SET_MODE: (0, 1, 2),
+    mavlink.MAV_CMD_MISSION_START: (0,),
+    mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: (0,),
+    mavlink.MAV_CMD_REQUEST_MESSAGE: (0,),
+}
+# Accepted values of the parameters (PX4's ranges where it has them; NAV_ACC_RAD must be > 0).
+_PARAM_RANGES = {"MIS_YAWMODE": (0, 4), "NAV_ACC_RAD": (1e-3, 200.0), "RTL_RETURN_ALT": (0.0, 1000.0)}
 
 
 class Commands:
@@ -41,23 +57,35 @@ class Commands:
     # -- commands
 
     def _on_command_long(self, msg, src, link) -> None:
-        result = self._command(int(msg.command), [msg.param1, msg.param2, msg.param3, msg.param4,
-                                                  msg.param5, msg.param6, msg.param7], link)
-        self._send(self.mav.command_ack_encode(msg.command, result, 0, 0, src[0], src[1]), link)
+        self._ack_command(msg.command, [msg.param1, msg.param2, msg.param3, msg.param4,
+                                        msg.param5, msg.param6, msg.param7], src, link)
 
     def _on_command_int(self, msg, src, link) -> None:
-        result = self._command(int(msg.command), [msg.param1, msg.param2, msg.param3, msg.param4,
-                                                  msg.x, msg.y, msg.z], link)
-        self._send(self.mav.command_ack_encode(msg.command, result, 0, 0, src[0], src[1]), link)
+        self._ack_command(msg.command, [msg.param1, msg.param2, msg.param3, msg.param4,
+                                        msg.x, msg.y, msg.z], src, link)
+
+    def _ack_command(self, cmd, p: list, src, link) -> None:
+        """Run a command and always answer it: FAILED (and a warning, no traceback) when it cannot run."""
+        try:
+            result = self._command(int(cmd), p, link)
+        except (ValueError, OverflowError, TypeError, ArithmeticError) as exc:
+            log.warning("vehicle: command %s failed: %s", cmd, exc)
+            result = mavlink.MAV_RESULT_FAILED
+        self._send(self.mav.command_ack_encode(cmd, result, 0, 0, src[0], src[1]), link)
 
     def _command(self, cmd: int, p: list, link: Link) -> int:
         A = mavlink
+        used = _PARAMS_READ.get(cmd, ())
+        if any(not math.isfinite(p[k]) for k in used):
+            return A.MAV_RESULT_DENIED  # a NaN or infinite parameter the command reads
         if cmd == A.MAV_CMD_COMPONENT_ARM_DISARM:
             return self._arm(p[0] >= 0.5, force=abs(p[1] - 21196) < 0.5)
         if cmd == A.MAV_CMD_DO_SET_MODE:
             return self._set_mode(int(p[0]), int(p[1]), int(p[2]))
         if cmd == A.MAV_CMD_MISSION_START:
-            if not self.mission:
+            if not self.mission or self.mission_refusal:
+                if self.mission_refusal:
+                    self.statustext(A.MAV_SEVERITY_CRITICAL, self.mission_refusal)
                 return A.MAV_RESULT_DENIED
             self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_MISSION)
             first = int(p[0]) if 0 < p[0] < len(self.mission) else 0
@@ -65,6 +93,10 @@ class Commands:
                 return A.MAV_RESULT_ACCEPTED if self._start_flight(first) else A.MAV_RESULT_FAILED
             self.current = first
             return A.MAV_RESULT_ACCEPTED
+        if cmd == A.MAV_CMD_NAV_LAND:
+            return self._descend(PX4_SUB_AUTO_LAND)
+        if cmd == A.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return self._descend(PX4_SUB_AUTO_RTL)
         if cmd == A.MAV_CMD_DO_SET_MISSION_CURRENT:
             return A.MAV_RESULT_ACCEPTED if self._set_current(int(p[0])) else A.MAV_RESULT_DENIED
         if cmd == A.MAV_CMD_REQUEST_MESSAGE:
@@ -109,15 +141,21 @@ class Commands:
             if not self.mission:
                 self.statustext(A.MAV_SEVERITY_WARNING, "mission mode refused: no mission")
                 return A.MAV_RESULT_DENIED
+            if self.mission_refusal:
+                self.statustext(A.MAV_SEVERITY_CRITICAL, self.mission_refusal)
+                return A.MAV_RESULT_DENIED
             self.mode = px4_custom_mode(main, sub)
             self._state_changed()
             if self.armed:
                 return A.MAV_RESULT_ACCEPTED if self._start_flight(self.current) else A.MAV_RESULT_FAILED
             return A.MAV_RESULT_ACCEPTED
         if sub == PX4_SUB_AUTO_LOITER:
-            # Hold: the simulation pauses where it is (a hover), and resumes in MISSION mode.
+            # Hold: the vehicle holds where it is (simulated time runs on), and resumes in MISSION mode.
             self.mode = px4_custom_mode(main, sub)
+            self._send_mission_current()
             return A.MAV_RESULT_ACCEPTED
+        if sub in (PX4_SUB_AUTO_RTL, PX4_SUB_AUTO_LAND):
+            return self._descend(sub)
         return A.MAV_RESULT_UNSUPPORTED
 
     def _send_requested(self, msg_id: int, link: Link) -> bool:
@@ -171,5 +209,7 @@ class Commands:
             value = struct.unpack("<i", struct.pack("<f", msg.param_value))[0]
         else:
             value = float(msg.param_value)
-        self.px4_params[name] = (value, ptype)
-        self._param_value(name, None)  # broadcast, so every ground station sees the change
+        low, high = _PARAM_RANGES.get(name, (-math.inf, math.inf))
+        if math.isfinite(value) and low <= value <= high:
+            self.px4_params[name] = (value, ptype)
+        self._param_value(name, None)  # broadcast (the unchanged value when refused), as PX4 answers a set

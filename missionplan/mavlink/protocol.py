@@ -5,6 +5,13 @@ A mixin of :class:`missionplan.mavlink.vehicle.MavlinkVehicle`: the handlers use
 vehicle re-sends each MISSION_REQUEST_INT after :data:`MISSION_ITEM_TIMEOUT_S`,
 up to :data:`MISSION_RETRIES` times, then cancels, as the protocol recommends;
 a mission replaces the old one only once fully received.
+
+A transfer belongs to one partner (system, component) on one link: items
+from anywhere else are ignored, and a MISSION_COUNT always begins a new
+transfer, on the link it came on, dropping whatever an earlier one had
+received. A mission is ACCEPTED only when every item came from the transfer
+acknowledged (a ground station killed mid-upload and restarted with the same
+ids, on the same link or another, restarts cleanly from item 0).
 """
 
 from __future__ import annotations
@@ -16,14 +23,28 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from .udp import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, Link, px4_custom_mode
+from .descent import feasibility_refusal
+from .udp import (
+    PX4_MAIN_AUTO,
+    PX4_SUB_AUTO_LAND,
+    PX4_SUB_AUTO_LOITER,
+    PX4_SUB_AUTO_MISSION,
+    PX4_SUB_AUTO_RTL,
+    Link,
+    px4_custom_mode,
+)
 
-__all__ = ["MissionProtocol", "MISSION_ITEM_TIMEOUT_S", "MISSION_RETRIES"]
+__all__ = ["MissionProtocol", "MISSION_ITEM_TIMEOUT_S", "MISSION_RETRIES", "MAX_MISSION_ITEMS"]
+
+# MAV_FRAME_GLOBAL, GLOBAL_RELATIVE_ALT, GLOBAL_INT, GLOBAL_RELATIVE_ALT_INT: x, y are degrees * 1e7 on the wire
+_POSITIONAL_FRAMES = (0, 3, 5, 6)
 
 #: Mission protocol: re-send a MISSION_REQUEST_INT after this long without the item.
 MISSION_ITEM_TIMEOUT_S = 0.25
 #: Mission protocol: re-sends before the vehicle cancels a transfer.
 MISSION_RETRIES = 5
+#: Items a mission may hold (PX4 on its flight controllers); a larger MISSION_COUNT gets NO_SPACE.
+MAX_MISSION_ITEMS = 2000
 
 
 @dataclass
@@ -53,6 +74,11 @@ def _mission_id(items: list) -> int:
 class MissionProtocol:
     """Mission-protocol handlers, mixed into the vehicle."""
 
+    #: The last item of the stored mission has been done (MISSION_CURRENT says COMPLETE).
+    mission_complete: bool = False
+    #: Why PX4 would not fly the stored mission (its feasibility check), or None.
+    mission_refusal: str | None = None
+
     def _on_mission_count(self, msg, src, link) -> None:
         mtype = getattr(msg, "mission_type", 0)
         if mtype != mavlink.MAV_MISSION_TYPE_MISSION:
@@ -63,12 +89,16 @@ class MissionProtocol:
         if up is not None and up.partner != src:
             self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_DENIED, mtype), link)
             return
-        if up is not None and up.count == msg.count and up.items:
-            return  # a duplicate of the COUNT that began this transfer
+        if msg.count > MAX_MISSION_ITEMS:
+            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_NO_SPACE, mtype), link)
+            self.upload = None
+            return
         if msg.count == 0:
             self.upload = None
             self._replace_mission([], src, link)
             return
+        # Always a new transfer, on this link: a repeated COUNT (our first request was lost) and a
+        # ground station restarted with the same ids both begin again from item 0, never mixing items.
         self.upload = _Upload(src, link, int(msg.count), mtype)
         self._request_next(time.monotonic())
 
@@ -80,7 +110,7 @@ class MissionProtocol:
 
     def _on_mission_item_int(self, msg, src, link) -> None:
         up = self.upload
-        if up is None or up.partner != src:
+        if up is None or up.partner != src or up.link is not link:
             last = self.last_upload
             if last is not None and last[0] == src and msg.seq == last[1] - 1:
                 # Our final ACK was lost and the sender repeats its last item: acknowledge again.
@@ -102,27 +132,33 @@ class MissionProtocol:
 
     def _on_mission_item(self, msg, src, link) -> None:
         # Deprecated float MISSION_ITEM: refuse, so the sender switches to the INT protocol.
-        if self.upload is not None and self.upload.partner == src:
+        if self.upload is not None and self.upload.partner == src and self.upload.link is link:
             self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_UNSUPPORTED, 0), link)
             self.upload = None
 
-    def _replace_mission(self, items: list, src, link) -> None:
+    def _replace_mission(self, items: list, src, link, mtype: int = 0) -> None:
         was_flying = self.flight is not None
         old_current = self.current
         self.mission = list(items)
         self.mission_id = _mission_id(self.mission)
+        self.mission_complete = False
         self.last_upload = (src, len(items), self.mission_id)
-        self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, 0), link)
+        self.on_event("uploaded", {"partner": tuple(src), "items": list(items), "t": self.t})
+        self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, mtype), link)
         self.statustext(mavlink.MAV_SEVERITY_INFO, f"mission accepted: {len(items)} items")
-        if not items:
+        self.mission_refusal = feasibility_refusal(items)
+        if self.mission_refusal:  # stored, as PX4 stores it, but not flown
+            self.statustext(mavlink.MAV_SEVERITY_CRITICAL, self.mission_refusal)
+        descending = self._mode_is(PX4_SUB_AUTO_RTL) or self._mode_is(PX4_SUB_AUTO_LAND)
+        if not items or self.mission_refusal:
             self.current = 0
-            if was_flying:  # nothing left to fly: hold where we are
+            if was_flying and not descending:  # nothing (feasible) left to fly: hold where we are
                 self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
-        elif was_flying:
+        elif was_flying and not descending:
             # PX4 keeps flying the new mission from the same item number when it exists.
             self._start_flight(min(old_current, len(items) - 1))
         else:
-            self.current = 0
+            self.current = 0  # on the ground, or returning / landing: stored for later
         self._send_mission_current()
 
     def _mission_timeouts(self, now: float) -> None:
@@ -154,7 +190,17 @@ class MissionProtocol:
         self._send(self.mav.mission_item_int_encode(src[0], src[1], msg.seq, fr, cmd, int(msg.seq == self.current),
                                                     ac, p1, p2, p3, p4, x, y, z, mtype), link)
 
-    _on_mission_request = _on_mission_request_int  # deprecated request: answer with the INT item
+    def _on_mission_request(self, msg, src, link) -> None:
+        """The deprecated float request gets the float MISSION_ITEM, as PX4 answers it
+        (mavlink_mission.cpp: "The request comes in the old float mode, so we switch to it")."""
+        mtype = getattr(msg, "mission_type", 0)
+        if mtype != mavlink.MAV_MISSION_TYPE_MISSION or not 0 <= msg.seq < len(self.mission):
+            self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_INVALID_SEQUENCE, mtype), link)
+            return
+        fr, cmd, ac, p1, p2, p3, p4, x, y, z = self.mission[msg.seq]
+        fx, fy = (x * 1e-7, y * 1e-7) if fr in _POSITIONAL_FRAMES else (float(x), float(y))
+        self._send(self.mav.mission_item_encode(src[0], src[1], msg.seq, fr, cmd, int(msg.seq == self.current),
+                                                ac, p1, p2, p3, p4, fx, fy, z, mtype), link)
 
     def _on_mission_ack(self, msg, src, link) -> None:
         pass  # the end of a download: nothing to do
@@ -166,7 +212,7 @@ class MissionProtocol:
                 self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_DENIED, mtype), link)
                 return
             self.upload = None
-            self._replace_mission([], src, link)
+            self._replace_mission([], src, link, mtype)  # acknowledged with the type asked (ALL = 255)
             return
         self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, mtype), link)
 
@@ -183,11 +229,17 @@ class MissionProtocol:
         self._send_mission_current()
         return True
 
+    def _mission_state(self) -> int:
+        """MISSION_CURRENT's mission_state: PAUSED when flying outside AUTO.MISSION, COMPLETE after the last item."""
+        if not self.mission:
+            return mavlink.MISSION_STATE_NO_MISSION
+        if self.mission_complete:
+            return mavlink.MISSION_STATE_COMPLETE
+        if self.flight is not None and self.armed:
+            return mavlink.MISSION_STATE_ACTIVE if self._mode_is(PX4_SUB_AUTO_MISSION) else mavlink.MISSION_STATE_PAUSED
+        return mavlink.MISSION_STATE_NOT_STARTED
+
     def _send_mission_current(self) -> None:
-        total = len(self.mission)
-        state = (mavlink.MISSION_STATE_NO_MISSION if not total else
-                 mavlink.MISSION_STATE_ACTIVE if self.flight is not None and self.armed else
-                 mavlink.MISSION_STATE_NOT_STARTED)
-        self._send(self.mav.mission_current_encode(self.current, total, state, 0))
+        self._send(self.mav.mission_current_encode(self.current, len(self.mission), self._mission_state(), 0))
 
     # -- commands

@@ -5,7 +5,6 @@ Part of :mod:`missionplan.mavlink.vehicle`; see there.
 
 from __future__ import annotations
 
-import logging
 import socket
 from dataclasses import dataclass
 
@@ -13,8 +12,6 @@ from pymavlink.dialects.v20 import common as mavlink
 
 __all__ = ["Endpoint", "parse_endpoint", "px4_custom_mode", "Link", "PX4_MAIN_AUTO", "PX4_SUB_AUTO_LOITER",
            "PX4_SUB_AUTO_MISSION", "PX4_SUB_AUTO_RTL", "PX4_SUB_AUTO_LAND"]
-
-log = logging.getLogger("missionplan.sitl")
 
 # PX4 main and sub modes (px4_custom_mode.h).
 PX4_MAIN_AUTO = 4
@@ -102,25 +99,37 @@ class Link:
             pass
 
     def receive(self) -> list:
-        """The messages waiting on the socket (never blocks).
-
-        A socket error (e.g. ICMP port unreachable from an earlier send,
-        reported on this call) ends this turn's reading: the next turn reads
-        on, so an error that persists cannot keep this loop spinning.
-        """
         out = []
         while True:
             try:
                 data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
                 return out
-            except OSError as exc:
-                log.debug("link %s: %s", self.endpoint.url, exc)
-                return out
-            if self.endpoint.mode == "in":
+            except OSError:  # e.g. connection refused reported on the next call
+                continue
+            msgs = self._parse_datagram(data)
+            if msgs and self.endpoint.mode == "in":
+                # Only a CRC-checked MAVLink frame moves the output target: a stray datagram
+                # from another local socket must not take the ground station's place.
                 self.remote = addr
-            msgs = self.parser.parse_buffer(data) or []
-            out.extend(m for m in msgs if m.get_type() != "BAD_DATA")
+            out.extend(msgs)
+
+    def _parse_datagram(self, data: bytes) -> list:
+        """The valid (CRC-checked) messages of one datagram, parsed on its own.
+
+        MAVLink over UDP puts whole frames in each datagram; a partial frame
+        left by one sender must not swallow the next sender's frames.
+        """
+        p = self.parser
+        p.buf = bytearray()
+        p.buf_index = 0
+        p.expected_length = mavlink.HEADER_LEN_V1 + 2
+        p.have_prefix_error = False
+        try:
+            msgs = p.parse_buffer(data) or []
+        except Exception:  # noqa: BLE001 - pymavlink raises on some malformed frames even when robust
+            return []
+        return [m for m in msgs if m.get_type() != "BAD_DATA"]
 
     def close(self) -> None:
         self.sock.close()

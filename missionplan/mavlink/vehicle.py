@@ -12,9 +12,13 @@ MAVSDK and QGroundControl to fly it as a PX4 multicopter:
   5 times, then cancels (the protocol's recommended timeouts); a mission
   replaces the old one only once fully received (the old one keeps flying
   meanwhile). MISSION_CURRENT and MISSION_ITEM_REACHED as items go by.
-* COMMAND_LONG / COMMAND_INT: ARM_DISARM, DO_SET_MODE, MISSION_START,
-  DO_SET_MISSION_CURRENT, REQUEST_MESSAGE, with a COMMAND_ACK for every
-  command (UNSUPPORTED for the others).
+* COMMAND_LONG / COMMAND_INT: ARM_DISARM, DO_SET_MODE (AUTO.MISSION, LOITER,
+  RTL, LAND), MISSION_START, DO_SET_MISSION_CURRENT, NAV_LAND,
+  NAV_RETURN_TO_LAUNCH, REQUEST_MESSAGE, with a COMMAND_ACK for every command
+  (DENIED for NaN / infinite parameters, UNSUPPORTED for other commands).
+* Ways down from anywhere in the air (`missionplan.mavlink.descent`): LAND
+  where it is; RTL climbs to ``RTL_RETURN_ALT`` (and above the structure),
+  returns and lands, as PX4's Return mode does.
 * Telemetry: GLOBAL_POSITION_INT, ATTITUDE, SYS_STATUS, HOME_POSITION,
   EXTENDED_SYS_STATE, STATUSTEXT.
 * The parameter protocol for a few PX4 parameters (``MIS_YAWMODE``,
@@ -27,9 +31,10 @@ value it faces the next waypoint, as PX4's default (1) does.
 Given a scene, flying into an obstacle is a crash: a STATUSTEXT (CRITICAL),
 the vehicle disarmed where it hit, and further arming refused.
 
-Time: the simulation runs ``speedup`` times faster than the wall clock;
-heartbeats, telemetry and protocol timeouts follow the wall clock, so a
-ground station sees a normal link.
+Time: the simulation runs ``speedup`` times faster than the wall clock, the
+whole time (a pause in AUTO.LOITER holds the flight while simulated time runs
+on; ``time_boot_ms`` never decreases); heartbeats, telemetry and protocol
+timeouts follow the wall clock, so a ground station sees a normal link.
 
 Local frame: ENU metres about ``origin`` (the scene's, or the home position
 when there is no scene); the vehicle stands at ``start`` until it flies.
@@ -37,9 +42,9 @@ when there is no scene); the vehicle stands at ``start`` until it flies.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import select
-import struct
 import time
 from typing import Callable
 
@@ -53,10 +58,13 @@ from .commands import PARAM_INT32, PARAM_REAL32, Commands
 from .onboard import OnboardPlan, onboard_plan
 from .protocol import MISSION_ITEM_TIMEOUT_S, MISSION_RETRIES, MissionProtocol, _Upload
 from .telemetry import Telemetry
+from .descent import RTL_RETURN_ALT_DEFAULT, land_waypoints, rtl_altitude, rtl_waypoints
 from .udp import (
     PX4_MAIN_AUTO,
+    PX4_SUB_AUTO_LAND,
     PX4_SUB_AUTO_LOITER,
     PX4_SUB_AUTO_MISSION,
+    PX4_SUB_AUTO_RTL,
     Endpoint,
     Link,
     parse_endpoint,
@@ -124,7 +132,8 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
         ``sitl`` package by default); tests may pass a stand-in.
     on_event : callable(str, dict), optional
         Called with ("armed", ...), ("reached", {"seq", "t"}), ("crash", ...),
-        ("landed", ...), ("mission", ...) and ("statustext", ...) events.
+        ("landed", ...), ("mission", ...), ("uploaded", {"partner", "items", "t"})
+        (before the ACCEPTED ACK) and ("statustext", ...) events.
     """
 
     def __init__(self, *, home=None, scene=None, outs=DEFAULT_OUTS, speedup: float = 1.0,
@@ -145,7 +154,8 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
         self.px4_params = {"MIS_YAWMODE": (int(yaw_mode), PARAM_INT32),
                            # The project's default acceptance radius (PX4's default is 2 m).
                            "NAV_ACC_RAD": (float(scene.vehicle.acceptance_radius) if scene is not None else 0.3,
-                                           PARAM_REAL32)}
+                                           PARAM_REAL32),
+                           "RTL_RETURN_ALT": (RTL_RETURN_ALT_DEFAULT, PARAM_REAL32)}
 
         self._warm_up()
         self.links = [Link(parse_endpoint(u), bind_host) for u in outs]
@@ -157,6 +167,8 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
         """Boot state: no mission, disarmed, on the ground at ``start``, loitering."""
         self.mission: list = []            # stored items: tuples of _item_fields
         self.mission_id = 0
+        self.mission_complete = False      # the last item has been done
+        self.mission_refusal = None        # why PX4 would not fly the stored mission
         self.current = 0                   # current item seq
         self.upload: _Upload | None = None
         self.last_upload: tuple | None = None   # (partner, count, id) to re-ACK a lost final ACK
@@ -223,8 +235,8 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
                 for msg in lk.receive():
                     try:
                         self._handle(msg, lk)
-                    except (ValueError, struct.error) as exc:  # a field value we cannot use: drop the message
-                        log.warning("vehicle: cannot handle %s (%s)", msg.get_type(), exc)
+                    except Exception:  # a malformed message must not kill the vehicle
+                        log.exception("vehicle: cannot handle %s", msg.get_type())
         now = time.monotonic()
         self._advance((now - self._wall0) * self.speedup)
         self._mission_timeouts(now)
@@ -232,9 +244,20 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
 
     # ------------------------------------------------------------------ simulation
 
+    def _flying_mode(self) -> bool:
+        """A mode in which the simulation flies (the mission, or a way down)."""
+        return self._mode_is(PX4_SUB_AUTO_MISSION) or self._descending()
+
+    def _descending(self) -> bool:
+        return self._mode_is(PX4_SUB_AUTO_RTL) or self._mode_is(PX4_SUB_AUTO_LAND)
+
     def _advance(self, t_target: float) -> None:
-        flying = self.flight is not None and self.armed and not self.crashed and self._mode_is(PX4_SUB_AUTO_MISSION)
+        flying = self.flight is not None and self.armed and not self.crashed and self._flying_mode()
         if not flying:
+            if self.flight is not None and t_target > self.t:
+                # Paused (AUTO.LOITER) in the air: the flight is held where it is while simulated
+                # time runs on at the speedup, so it does not fly the pause at CPU speed afterwards.
+                self.t0_offset += t_target - self.t
             self.t = max(self.t, t_target)
             self.velocity = np.zeros(3)
             return
@@ -255,11 +278,13 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
                 if self._landing_done():
                     self._finish()
                 else:  # no landing at the end: hover there, as PX4 loiters after its last item
+                    self.mission_complete = self._mode_is(PX4_SUB_AUTO_MISSION)
                     self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
                     self.statustext(mavlink.MAV_SEVERITY_INFO, "mission finished: holding")
+                    self._send_mission_current()
                 break
         if self.flight is not None:
-            self.t = self.flight.t + self.t0_offset
+            self.t = max(self.t, self.flight.t + self.t0_offset)
 
     def _sync_state(self) -> None:
         f = self.flight
@@ -307,7 +332,8 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
             if k >= len(self.plan.wp_seq):
                 continue
             for seq in [self.plan.wp_seq[k], *self.plan.after.get(k, [])]:
-                self._item_reached(seq, float(t) + self.t0_offset)
+                if seq >= 0:  # RTL / LAND waypoints are no mission items
+                    self._item_reached(seq, float(t) + self.t0_offset)
         self.reached_seen = len(reached)
 
     def _item_reached(self, seq: int, t: float | None = None) -> None:
@@ -322,14 +348,20 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
         # Touchdown time as the simulator recorded it (not the end of the chunk it fell in).
         end = self.flight.reached[-1][1] + self.t0_offset if self.flight.reached else self.t
         flight_time = end - (self.flight_t0 or 0.0)
+        descent = self._descending()
+        self.mission_complete = not descent
+        if descent:  # landed by RTL / LAND: back to the boot mode, the mission kept for another flight
+            self.mode = px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
         self.armed = False
         self.landed_state = mavlink.MAV_LANDED_STATE_ON_GROUND
         self.velocity = np.zeros(3)
         self.flight = None
         self._state_changed()
         self.on_event("landed", {"t": self.t, "flight_time": flight_time, "position": self.position.tolist()})
-        self.statustext(mavlink.MAV_SEVERITY_INFO, f"mission finished: flight time {flight_time:.2f} s")
+        if not descent:
+            self.statustext(mavlink.MAV_SEVERITY_INFO, f"mission finished: flight time {flight_time:.2f} s")
         self.statustext(mavlink.MAV_SEVERITY_INFO, "landed, disarmed")
+        self._send_mission_current()
 
     # ------------------------------------------------------------------ mission -> waypoints
 
@@ -344,6 +376,9 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
         if not self.mission:
             self.statustext(mavlink.MAV_SEVERITY_WARNING, "mission start refused: no mission")
             return False
+        if self.mission_refusal:
+            self.statustext(mavlink.MAV_SEVERITY_CRITICAL, self.mission_refusal)
+            return False
         try:
             plan = self._build_plan(self.mission)
         except MissionPlanError as exc:  # a mission this vehicle cannot fly (MissionFileError, SafetyError)
@@ -353,6 +388,13 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
             self.statustext(mavlink.MAV_SEVERITY_WARNING, "mission start refused: nothing to fly")
             return False
         k = next((j for j, s in enumerate(plan.wp_seq) if s >= seq), len(plan.wp_seq) - 1)
+        if self.flight is not None and self.landed_state != mavlink.MAV_LANDED_STATE_ON_GROUND:
+            # PX4 Mission mode: "On copters PX4 will treat a takeoff item as a normal waypoint if
+            # already flying" (docs.px4.io, Mission Mode): flown to its position, not climbed in place.
+            plan = dataclasses.replace(plan, waypoints=[
+                dataclasses.replace(w, kind="waypoint", stop=True) if w.kind == "takeoff" else w
+                for w in plan.waypoints])
+        self.mission_complete = False
         self.plan = plan
         for s in plan.leading:
             if s >= seq:
@@ -376,3 +418,29 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
         self._send_mission_current()
         self.on_event("mission", {"start_seq": self.current, "t": self.t, "items": len(self.mission)})
         return True
+
+    def _descend(self, sub: int) -> int:
+        """AUTO.LAND (descend here) or AUTO.RTL (climb, return, land), from wherever the vehicle flies."""
+        A = mavlink
+        in_air = (self.flight is not None and self.armed and not self.crashed
+                  and self.landed_state != A.MAV_LANDED_STATE_ON_GROUND)
+        if not in_air:
+            self.statustext(A.MAV_SEVERITY_WARNING, "landing refused: not flying")
+            return A.MAV_RESULT_DENIED
+        acc = float(self.px4_params["NAV_ACC_RAD"][0])
+        if sub == PX4_SUB_AUTO_LAND:
+            wps = land_waypoints(self._sim, self.position, self.start, acc)
+            text = "landing"
+        else:
+            z = rtl_altitude(self.position, self.start, float(self.px4_params["RTL_RETURN_ALT"][0]), self.scene)
+            wps = rtl_waypoints(self._sim, self.position, self.start, z, acc)
+            text = f"RTL: climb to {z - self.start[2]:.1f} m, return, land"
+        self.plan = OnboardPlan(wps, [-1] * len(wps), {}, [], None)
+        self.flight.replace_waypoints(wps, 0)
+        self.wp_offset = 0
+        self.reached_seen = len(self.flight.reached)
+        self.mode = px4_custom_mode(PX4_MAIN_AUTO, sub)
+        self._state_changed()
+        self.statustext(A.MAV_SEVERITY_INFO, text)
+        self._send_mission_current()
+        return A.MAV_RESULT_ACCEPTED
