@@ -84,7 +84,7 @@ def _against_mesh(index, field: MeshField, label: str, x: np.ndarray, clearance:
     bad = np.flatnonzero(ins | (d < clearance))
     if len(bad):
         i = int(bad[0])
-        where = label if len(x) == 1 else f"{label}[{i}]"
+        where = label if label == "start" else f"{label}[{i}]"
         name = field.source.name
         text = (f"is inside mesh obstacle {name!r} ({d[i]:.3g} m from its surface)" if ins[i]
                 else f"is {d[i]:.3g} m from mesh obstacle {name!r}")
@@ -101,7 +101,7 @@ def _against_parts(field: MeshField, label: str, x: np.ndarray, clearance: float
     if len(bad):
         i = int(bad[0])
         near = min(float(point_distance(x[i][None], q)[0]) for q in parts)
-        where = label if len(x) == 1 else f"{label}[{i}]"
+        where = label if label == "start" else f"{label}[{i}]"
         raise SceneError(
             f"{field.path}.concavity",
             f"{where} {_fmt(x[i])} is clear of mesh obstacle {field.source.name!r} but {near:.3g} m from its "

@@ -7,6 +7,9 @@ The planner sees those parts exactly as it sees convex obstacles. A closed
 mesh is first split into its connected bodies: a convex body (its volume
 equals its hull's) is one part as it is, and only the others go to CoACD.
 
+An open mesh (a thin shell) does not go to CoACD: see
+:mod:`missionplan.geometry.shell`.
+
 Safety does not rest on CoACD. Its parts can sit a little inside the true
 surface, so they are **enlarged until their union provably contains every
 original triangle**: a triangle lies inside the convex set
@@ -44,7 +47,7 @@ __all__ = ["Decomposition", "decompose", "cache_folder", "containment_margin", "
            "TARGET", "MAX_DEPTH", "SLACK"]
 
 #: Bump when the decomposition or the proof changes (old cache entries are then ignored).
-VERSION = 2
+VERSION = 3
 #: Metres of enlargement accepted without splitting a triangle further.
 TARGET = 0.01
 #: Most times a triangle is split into four by the containment proof.
@@ -103,8 +106,6 @@ def _run_coacd(mesh, concavity: float, preprocess: str) -> list:
     m = coacd.Mesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int32))
     kw = dict(COACD_SETTINGS)
     kw["preprocess_mode"] = preprocess
-    if preprocess == "on":
-        kw["preprocess_resolution"] = 30
     hulls = coacd.run_coacd(m, threshold=concavity, **kw)
     return [np.asarray(v, float) for v, _ in hulls]
 
@@ -160,11 +161,9 @@ def enlarge(part: Polytope, margin: float) -> Polytope:
 
 
 def _bodies(mesh) -> list:
-    """The mesh's connected bodies as ``(vertices, faces, convex)``; the whole mesh when it is open."""
+    """The closed mesh's connected bodies as ``(vertices, faces, convex)``."""
     import trimesh  # heavy optional stack: only scenes with mesh obstacles need it
 
-    if not mesh.watertight:
-        return [(mesh.vertices, mesh.faces, False)]
     out = []
     for b in trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).split(only_watertight=False):
         v, f = np.asarray(b.vertices, float), np.asarray(b.faces, np.int64)
@@ -185,7 +184,21 @@ def _hull_volume(p: Polytope) -> float:
 
 
 def _make(mesh, concavity: float, preprocess: str) -> tuple[tuple, float]:
-    """CoACD's parts of each non-convex body (a convex body is its own part), enlarged by the proven margin."""
+    """Parts (CoACD's, or a shell's slabs), enlarged by the proven margin."""
+    if not mesh.watertight:
+        from .shell import shell_parts
+
+        hulls = shell_parts(mesh)
+    else:
+        hulls = _closed_parts(mesh, concavity, preprocess)
+    if not hulls:
+        raise ValueError("CoACD gave no part with volume")
+    margin = containment_margin(mesh.triangles, hulls) + SLACK
+    return tuple(enlarge(h, margin) for h in hulls), margin
+
+
+def _closed_parts(mesh, concavity: float, preprocess: str) -> list:
+    """CoACD's parts of each non-convex body; a convex body is its own part."""
     from types import SimpleNamespace
 
     hulls = []
@@ -195,11 +208,8 @@ def _make(mesh, concavity: float, preprocess: str) -> tuple[tuple, float]:
             try:
                 hulls.append(from_vertices(pts))
             except (ValueError, QhullError):
-                continue  # a flat sliver: the proof below covers its triangles with the other parts
-    if not hulls:
-        raise ValueError("CoACD gave no part with volume")
-    margin = containment_margin(mesh.triangles, hulls) + SLACK
-    return tuple(enlarge(h, margin) for h in hulls), margin
+                continue  # a flat sliver: the proof covers its triangles with the other parts
+    return hulls
 
 
 _FIELDS = ("A", "b", "vertices", "edges", "triangles")
@@ -248,7 +258,7 @@ def decompose(mesh, concavity: float = 0.05, *, cache: bool = True) -> Decomposi
     ValueError
         CoACD gave no part with volume.
     """
-    preprocess = "off" if mesh.watertight else "on"  # an open shell needs CoACD's remesh into a manifold
+    preprocess = "off" if mesh.watertight else "shell"  # an open mesh: its flat patches (geometry/shell.py)
     path = cache_folder() / f"{_key(mesh, concavity, preprocess)}.npz"
     if cache and path.is_file():
         hit = _load(path)

@@ -6,6 +6,10 @@ mesh_cache (autouse, session)
     Points ``XDG_CACHE_HOME`` at a session temporary folder, so tests never
     read or write the user's cache, and decompositions are shared between
     the tests of one session.
+mesh_scene
+    ``mesh_scene(folder, file, points, start=..., clearance=..., **mesh)``
+    parses a scene of one mesh obstacle named ``model`` (its ``mesh``
+    fields from ``**mesh``) and ``points``, with small roadmaps.
 mesh_dir (session)
     A folder holding ``torus.stl`` (ASCII), ``torus-bin.stl`` (binary, the
     same shape), ``ubuilding.obj`` (a U-shaped block around a courtyard),
@@ -19,6 +23,26 @@ import os
 
 import numpy as np
 import pytest
+
+
+@pytest.fixture(scope="session")
+def mesh_scene():
+    from missionplan.scene import parse_scene
+
+    def make(folder, file, points, *, start=(12.0, 0.0, 0.0), clearance=0.5, extra=None, **mesh):
+        """A scene mapping with one mesh obstacle ``file`` (in ``folder``) and ``points``; parsed."""
+        raw = {
+            "missionplan": 1,
+            "origin": {"lat": 45.0, "lon": 9.0, "alt": 100.0},
+            "start": list(start),
+            "vehicle": {"clearance": clearance},
+            "obstacles": [{"name": "model", "mesh": {"file": file, **mesh}}] + list(extra or []),
+            "inspection_points": [list(p) for p in points],
+            "planner": {"intermediate_points": 300, "global_intermediate_points": 200},
+        }
+        return parse_scene(raw, source=str(folder / "scene.yaml"))
+
+    return make
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -7,24 +7,9 @@ import numpy as np
 from missionplan.geometry.decompose import decompose
 from missionplan.geometry.mesh import load_mesh
 from missionplan.geometry.meshdist import TriangleIndex, point_triangle_distance, segment_triangle_distance
-from missionplan.scene import parse_scene
 
 
-def mesh_scene(folder, file, points, *, start=(12.0, 0.0, 0.0), clearance=0.5, extra=None, **mesh):
-    """A scene mapping with one mesh obstacle ``file`` (in ``folder``) and ``points``; parsed."""
-    raw = {
-        "missionplan": 1,
-        "origin": {"lat": 45.0, "lon": 9.0, "alt": 100.0},
-        "start": list(start),
-        "vehicle": {"clearance": clearance},
-        "obstacles": [{"name": "model", "mesh": {"file": file, **mesh}}] + list(extra or []),
-        "inspection_points": [list(p) for p in points],
-        "planner": {"intermediate_points": 300, "global_intermediate_points": 200},
-    }
-    return parse_scene(raw, source=str(folder / "scene.yaml"))
-
-
-def test_obstacle_mesh_holds_the_original_triangles(mesh_dir):
+def test_obstacle_mesh_holds_the_original_triangles(mesh_dir, mesh_scene):
     """Every convex part of a mesh obstacle carries the same MeshSource: vertices (n, 3), faces (m, 3), watertight."""
     import trimesh
 
