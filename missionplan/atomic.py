@@ -8,7 +8,29 @@ from pathlib import Path
 
 from .errors import ExportError
 
-__all__ = ["write_atomic"]
+__all__ = ["write_atomic", "check_output_path"]
+
+
+def check_output_path(path, what: str = "output", *, writable: bool = False) -> Path:
+    """Refuse an output path whose folder is missing, that is a folder, or (``writable``) cannot be written.
+
+    The one output-path check: the exporters, ``build`` and ``fly`` call it
+    before any work. ``what`` starts the message (``"output"``, ``"--plot"``).
+
+    Raises
+    ------
+    ExportError
+        Naming the path and what is wrong.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ExportError(f"{what} {str(path)!r}: folder {str(folder)!r} does not exist")
+    if path.is_dir():
+        raise ExportError(f"{what} {str(path)!r}: is a folder")
+    if writable and (not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK))):
+        raise ExportError(f"{what} {str(path)!r}: not writable")
+    return folder
 
 
 def write_atomic(path, data: str | bytes) -> Path:
@@ -20,11 +42,7 @@ def write_atomic(path, data: str | bytes) -> Path:
         The folder does not exist or cannot be written.
     """
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise ExportError(f"output {str(path)!r}: folder {str(folder)!r} does not exist")
-    if path.is_dir():
-        raise ExportError(f"output {str(path)!r}: is a folder")
+    folder = check_output_path(path)
     mode = "wb" if isinstance(data, bytes) else "w"
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)

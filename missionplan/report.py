@@ -28,7 +28,8 @@ class PlanReport:
     "solid" or "thin shell", ``parts``, ``margin``, ``concavity``,
     ``min_distance`` certified against its triangles) and ``mesh_run`` (per
     mesh: ``decompose`` and ``certify`` seconds, ``cached``) only for scenes
-    with mesh obstacles.
+    with mesh obstacles. ``removed`` names the sortie files of an earlier run
+    with more sorties that this build removed (absent when none).
     """
 
     scene: str
@@ -53,12 +54,15 @@ class PlanReport:
     coverage: dict | None = None
     meshes: list | None = None
     mesh_run: dict | None = None
+    removed: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
         d = asdict(self)
         for key in ("sorties", "sortie_choice", "coverage", "meshes", "mesh_run"):  # absent when the tour is one mission / no coverage
             if d[key] is None:
                 del d[key]
+        if not d["removed"]:
+            del d["removed"]
         return d
 
     def summary(self) -> str:
@@ -101,6 +105,7 @@ class PlanReport:
                          f"{m['parts']} convex parts (+{1000 * m['margin']:.1f} mm to contain it), {made}; "
                          f"certified nearest leg {m['min_distance']:.3f} m in {run.get('certify', 0):.2f} s")
         lines += [f"wrote          {o}" for o in self.outputs]
+        lines += [f"removed        {o} (a sortie file of an earlier run)" for o in self.removed]
         return "\n".join(lines)
 
 
@@ -114,7 +119,7 @@ def mission_flight_time(mission, vehicle) -> float:
 
 
 def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie_choice=None,
-                meshes=None) -> PlanReport:
+                meshes=None, removed=()) -> PlanReport:
     """Collect the report of a plan and the mission made from it."""
     scene = plan.scene
     v = scene.vehicle
@@ -142,4 +147,5 @@ def plan_report(plan, mission, n_items: int, outputs=(), *, sorties=None, sortie
         coverage=None if getattr(plan, "coverage", None) is None else plan.coverage.as_dict(),
         meshes=None if meshes is None else meshes[0],
         mesh_run=None if meshes is None else meshes[1],
+        removed=[str(o) for o in removed],
     )

@@ -4,8 +4,8 @@
 produces (a :class:`~missionplan.mission.Mission`, or a mission file read
 back by :mod:`missionplan.export.read`) into :class:`sitl.Waypoint` lists,
 measures clearance with the exact polytope distances of
-:mod:`missionplan.geometry.polytope`, and holds the planner's cheap time model
-(:func:`trapezoid_time`) and simulated edge weights (:func:`simulated_leg_times`).
+:mod:`missionplan.geometry.polytope`, and gives the planner's simulated edge
+weights (:func:`simulated_leg_times`).
 """
 
 from __future__ import annotations
@@ -26,7 +26,6 @@ __all__ = [
     "obstacle_distance",
     "fly_mission",
     "check_clearance",
-    "trapezoid_time",
     "simulated_leg_times",
 ]
 
@@ -169,26 +168,6 @@ def check_clearance(result, clearance: float, fraction: float = SAFETY_FRACTION)
             f"flown trajectory comes {result.min_clearance:.3f} m from an obstacle at t = "
             f"{result.clearance_time:.2f} s, position ({x:.2f}, {y:.2f}, {z:.2f}); limit is "
             f"{fraction:g} x clearance = {limit:.3f} m (lower acceptance_radius or raise clearance)")
-
-
-def trapezoid_time(lengths, speed: float, accel: float, hold=0.0) -> np.ndarray:
-    """Seconds to fly legs of ``lengths`` metres from rest to rest (``cost: time``).
-
-    A trapezoidal speed profile: accelerate at ``accel`` (m/s^2) to
-    ``speed`` (m/s), cruise, brake to a stop; a triangle when the leg is too
-    short to reach ``speed``. ``hold`` seconds are added to each leg.
-
-    Examples
-    --------
-    >>> trapezoid_time([11.0, 0.5], speed=1.1, accel=0.5).round(3).tolist()
-    [12.2, 2.0]
-    """
-    L = np.asarray(lengths, float)
-    if not (speed > 0 and accel > 0):
-        raise ValueError(f"speed and accel must be positive (got {speed!r}, {accel!r})")
-    ramp = speed * speed / accel  # metres spent accelerating plus braking
-    t = np.where(L >= ramp, L / speed + speed / accel, 2.0 * np.sqrt(np.maximum(L, 0.0) / accel))
-    return t + hold
 
 
 def simulated_leg_times(legs, speed: float, acceptance: float, params=None) -> np.ndarray:

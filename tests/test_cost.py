@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from missionplan.planning import cost
-from missionplan.simulate import simulated_leg_times, trapezoid_time
+from missionplan.mission.estimate import rest_to_rest_time
+from missionplan.simulate import simulated_leg_times
 from missionplan.mission import from_plan
 from missionplan.planning.planner import plan
 from missionplan.geometry.polytope import segments_clearance_ok
@@ -60,7 +61,7 @@ def test_time_weights_are_the_trapezoid_of_the_legs():
     W = cost.zone_weights(sc, legs)
     n = len(W)
     off = ~np.eye(n, dtype=bool)
-    expect = trapezoid_time(legs.length, sc.vehicle.max_speed, cost.leg_accel(), hold=2.0)
+    expect = rest_to_rest_time(legs.length, sc.vehicle.max_speed, cost.leg_accel()) + 2.0
     np.testing.assert_allclose(W[off], expect[off])
     assert np.all(np.diag(W) == 0)
     np.testing.assert_array_equal(W, W.T)

@@ -161,11 +161,14 @@ def test_split_is_optimal_feasible_and_covers_every_point_once():
     assert sum(x.time for x in sorties) == pytest.approx(best)
 
 
-def test_sortie_mission_passes_check_with_the_same_time():
-    """A sortie turned into a Mission passes check, whose time estimate is the sortie's."""
-    s = line_scene(k=8, max_flight_time=100.0)
+@pytest.mark.parametrize("model", ["paper", "px4"])
+def test_sortie_mission_passes_check_with_the_same_time(model):
+    """A sortie turned into a Mission passes check, whose time estimate is the sortie's (either vehicle.model)."""
+    s = line_scene(k=8, max_flight_time=100.0 if model == "paper" else 60.0, model=model)
     path, pp = tour_path(s, list(range(8)))
-    for x in split_sorties(path, pp, s, straight_leg(s)):
+    sorties = split_sorties(path, pp, s, straight_leg(s))
+    assert len(sorties) >= 2
+    for x in sorties:
         n = len(x.path) - 1
         m = Mission(name="s", origin=s.origin, start=np.array(s.start), takeoff_height=s.takeoff_height,
                     speed=2.0, positions=x.path[1:], yaw=path_headings(s, x.path, x.path_point)[1:],

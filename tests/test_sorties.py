@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from missionplan.cli import app
-from missionplan.cli.build import plan_sorties, sortie_paths, write_sorties
+from missionplan.sorties.files import sortie_paths, write_sorties
+from missionplan.sorties.plan import plan_sorties
 from missionplan.examples import bridge, dump
 from missionplan.sorties.split import DEPOT, split_sorties
 from missionplan.mission.estimate import path_flight_time
@@ -52,13 +54,14 @@ def test_three_batteries_cover_every_point_once_within_the_battery_clear(battery
     _, scene, p, T = battery
     split = split_sorties(p.path, p.path_point, scene, p.legs.leg)
     vrp = vrp_sorties(p, split, seed=0)
-    sorties, choice = plan_sorties(p, scene)
+    sp = plan_sorties(p, scene)
+    sorties, choice = sp.sorties, sp.choice
     assert 3 <= len(sorties) <= 4, [s.time for s in sorties]
     visits = np.concatenate([s.order for s in sorties])
     assert np.array_equal(np.sort(visits), np.arange(len(scene.points))), visits
     limit = scene.vehicle.max_flight_time
-    for s in sorties:
-        m = _sortie_mission(p, s)
+    for s, m in zip(sorties, sp.missions):
+        assert np.array_equal(m.polyline, _sortie_mission(p, s).polyline)
         t = mission_flight_time(m, scene.vehicle)
         assert t == pytest.approx(s.time) and t <= limit, (t, limit)
         assert_mission_clear(m, scene)
@@ -184,13 +187,13 @@ def test_no_limits_build_is_unchanged(tmp_path, battery):
 
 def test_sortie_files_are_all_or_none(tmp_path, battery, monkeypatch):
     """A failure writing the second sortie leaves no sortie file and no temporary file behind."""
-    import missionplan.cli.build as b
+    import missionplan.export.write as w
     from missionplan.errors import ExportError
 
     _, scene, p, _ = battery
     sorties = split_sorties(p.path, p.path_point, scene, p.legs.leg)
     missions = [_sortie_mission(p, s) for s in sorties]
-    real = b.write_mission
+    real = w.write_mission
     calls = []
 
     def flaky(m, path, sc=None, dialect=None):
@@ -199,7 +202,73 @@ def test_sortie_files_are_all_or_none(tmp_path, battery, monkeypatch):
             raise ExportError(f"output {str(path)!r}: cannot write (disk full)")
         return real(m, path, sc, dialect)
 
-    monkeypatch.setattr(b, "write_mission", flaky)
+    monkeypatch.setattr(w, "write_mission", flaky)
     with pytest.raises(ExportError):
         write_sorties(missions, tmp_path / "x.plan", scene)
+    assert len(calls) == 2
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failed_rename_removes_the_sorties_already_renamed(tmp_path, battery, monkeypatch):
+    """All written, the second rename fails: the first (renamed) and the rest (temporaries) are gone."""
+    import missionplan.sorties.files as f
+
+    _, scene, p, _ = battery
+    sorties = split_sorties(p.path, p.path_point, scene, p.legs.leg)
+    assert len(sorties) >= 3
+    missions = [_sortie_mission(p, s) for s in sorties]
+    real = f.os.replace
+    renames = []
+
+    def flaky(a, b):
+        if Path(b).name.startswith("."):  # the exporter's own atomic write of a temporary
+            return real(a, b)
+        renames.append(b)
+        if len(renames) == 2:
+            raise OSError(28, "No space left on device")
+        return real(a, b)
+
+    monkeypatch.setattr(f.os, "replace", flaky)
+    with pytest.raises(OSError):
+        write_sorties(missions, tmp_path / "x.plan", scene)
+    assert len(renames) == 2
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_stale_sortie_files_of_an_earlier_run_are_removed_and_named(tmp_path, battery):
+    """An earlier run left x-1 .. x-6 and an unrelated x-8: the new set replaces 1..k, removes k+1..6, keeps x-8."""
+    _, scene, p, _ = battery
+    sorties = split_sorties(p.path, p.path_point, scene, p.legs.leg)
+    k = len(sorties)
+    assert k < 6
+    out = tmp_path / "x.plan"
+    for old in sortie_paths(out, 6) + sortie_paths(out, 8, first=8):
+        old.write_text("old")
+    other = tmp_path / "x-1.waypoints"  # another format: not part of the .plan set
+    other.write_text("old")
+    files = write_sorties([_sortie_mission(p, s) for s in sorties], out, scene)
+    assert [w.path for w in files.written] == sortie_paths(out, k)
+    assert all(w.path.read_text() != "old" for w in files.written)
+    assert list(files.removed) == sortie_paths(out, 6, first=k + 1)
+    assert not any(f.exists() for f in files.removed)
+    assert sortie_paths(out, 8, first=8)[0].read_text() == "old" and other.read_text() == "old"
+
+
+def test_one_mission_build_removes_the_sortie_files_of_an_earlier_split(tmp_path, battery):
+    """A build that fits one battery after a split run: OUT-1.., left by the split, are removed and reported."""
+    raw = dict(battery[0])
+    scene_file = tmp_path / "bridge.yaml"
+    out = tmp_path / "bridge.plan"
+    scene_file.write_text(dump(raw))
+    first = runner.invoke(app, ["build", str(scene_file), "-o", str(out), "--json"])
+    assert first.exit_code == 0, first.output
+    n = len(json.loads(first.stdout)["sorties"])
+    assert all(f.is_file() for f in sortie_paths(out, n))
+    raw["vehicle"] = {**raw["vehicle"], "max_flight_time": None}
+    scene_file.write_text(dump(raw))
+    second = runner.invoke(app, ["build", str(scene_file), "-o", str(out), "--json"])
+    assert second.exit_code == 0, second.output
+    rep = json.loads(second.stdout)
+    assert "sorties" not in rep and out.is_file()
+    assert rep["removed"] == [str(f) for f in sortie_paths(out, n)]
+    assert not any(f.exists() for f in sortie_paths(out, n))

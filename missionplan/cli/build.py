@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import os
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Optional
@@ -11,6 +10,12 @@ from typing import Annotated, Optional
 import typer
 
 from ..errors import ExportError
+from ..export.dialects import check_autopilot, dialect_items
+from ..export.dji_limits import dji_drone as check_drone
+from ..export.write import Dialect, check_output, write_mission
+from ..scene import load_scene
+from ..sorties.files import remove_stale_sorties, write_sorties
+from ..view import view_format, write_view
 from .app import app, fail_cleanly, json_text, stderr, stdout
 from .progress import build_progress
 
@@ -18,157 +23,6 @@ from .progress import build_progress
 class Method(str, Enum):
     hierarchical = "hierarchical"
     flat = "flat"
-
-
-FORMATS = {".plan": "plan", ".waypoints": "waypoints", ".kmz": "kmz"}
-
-
-@dataclasses.dataclass(frozen=True)
-class Dialect:
-    """Who flies the file: the MAVLink autopilot (``.plan`` / ``.waypoints``) or the DJI aircraft (``.kmz``)."""
-
-    autopilot: str = "px4"
-    dji_drone: str = "M3E"
-
-
-def check_output(path: Path) -> None:
-    """Refuse an output path up front, before any planning."""
-    if path.suffix.lower() not in FORMATS:
-        raise ExportError(f"output {str(path)!r}: unknown format {path.suffix or '(no suffix)'!r}; use .plan, .waypoints or .kmz")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise ExportError(f"output {str(path)!r}: folder {str(folder)!r} does not exist")
-    if path.is_dir():
-        raise ExportError(f"output {str(path)!r}: is a folder")
-    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
-        raise ExportError(f"output {str(path)!r}: not writable")
-
-
-def write_mission(mission, path: Path, scene=None, dialect: Dialect | None = None) -> int:
-    """Write ``mission`` in the format of ``path``'s suffix; returns the item (KMZ: waypoint) count."""
-    from ..export import write_qgc_plan, write_qgc_wpl
-    from ..export.dialects import dialect_items
-
-    dialect = dialect or Dialect()
-    kind = FORMATS[path.suffix.lower()]
-    if kind == "kmz":
-        from ..export.dji_wpml import write_dji_kmz
-
-        _, figures = write_dji_kmz(mission, path, drone=dialect.dji_drone, scene=scene)
-        if figures["closer_than_min_spacing"]:
-            stderr.print(f"warning: {path.name}: {figures['closer_than_min_spacing']} pairs of adjacent waypoints "
-                         f"are closer than 0.5 m (smallest {figures['min_spacing']} m); older DJI waypoint "
-                         "missions refused that, WPML documents no minimum (untested on an aircraft)", markup=False)
-        return int(figures["waypoints"])
-    autopilot = dialect.autopilot
-    if kind == "plan":
-        fence = None
-        if scene is not None and scene.geofence is not None:
-            try:
-                from ..export.fence import mission_fence
-            except ImportError:  # pragma: no cover - fence module not installed
-                mission_fence = None
-            if mission_fence is not None:
-                fence = mission_fence(mission, scene)
-        write_qgc_plan(mission, path, fence=fence, firmware=autopilot)
-    else:
-        write_qgc_wpl(mission, path, autopilot=autopilot)
-    return len(dialect_items(mission, autopilot))
-
-
-def sortie_paths(output: Path, n: int) -> list[Path]:
-    """``OUT-1.plan``, ``OUT-2.plan``, ... beside ``output``, same suffix."""
-    return [output.with_name(f"{output.stem}-{i}{output.suffix}") for i in range(1, n + 1)]
-
-
-def write_sorties(missions, output: Path, scene, dialect: Dialect | None = None) -> list:
-    """Write each sortie's mission to ``OUT-i``: all or none.
-
-    Every target is checked first; each file is written to a temporary name
-    in the same folder, and only when all are written are they renamed into
-    place. On any failure the temporary files are removed. Returns
-    ``[(path, items), ...]``.
-    """
-    targets = sortie_paths(output, len(missions))
-    for t in targets:
-        check_output(t)
-    done = []
-    try:
-        for m, t in zip(missions, targets):
-            tmp = t.with_name(f".{t.stem}.{os.getpid()}.tmp{t.suffix}")
-            done.append((tmp, t, write_mission(m, tmp, scene, dialect)))
-        for tmp, t, _ in done:
-            os.replace(tmp, t)
-    except BaseException:
-        for tmp, _, _ in done:
-            tmp.unlink(missing_ok=True)
-        raise
-    return [(t, n) for _, t, n in done]
-
-
-def plan_sorties(p, scene):
-    """Split ``p`` into sorties when the scene's limits ask for it; ``(sorties, choice)``.
-
-    ``sorties`` is ``None`` when the tour fits (one battery, one mission).
-    Otherwise the optimal split of the tour (`split_sorties`, return and
-    re-entry legs from the plan's leg planner), then the VRP warm-started
-    from it (`missionplan.sorties.vrp.vrp_sorties`); the VRP result is kept only
-    when feasible and its total estimated time is lower. ``choice`` holds
-    both totals (seconds) and the winner.
-    """
-    from ..sorties.split import DEPOT, split_sorties
-
-    v = scene.vehicle
-    if v.max_flight_time is None and v.max_items is None:
-        return None, None
-    p = dataclasses.replace(p, scene=scene)
-    warm = []
-
-    def leg(a, b):  # the plan's roadmap legs; the first call plans every return leg in one batch
-        if not warm:
-            p.legs.legs([(DEPOT, int(i)) for i in p.order])
-            warm.append(True)
-        return p.legs.leg(a, b)
-
-    split = split_sorties(p.path, p.path_point, scene, leg)
-    if len(split) == 1:
-        return None, None
-    from ..sorties.vrp import vrp_sorties
-
-    vrp = vrp_sorties(p, split, seed=scene.planner.seed)
-    split_total = float(sum(s.time for s in split))
-    use_vrp = vrp.feasible and vrp.total < split_total
-    best = vrp.sorties if use_vrp else split
-    choice = {
-        "method": "vrp" if use_vrp else "split",
-        "split_total_time": round(split_total, 1),
-        "split_sorties": len(split),
-        "vrp_total_time": round(vrp.total, 1),
-        "vrp_sorties": len(vrp.sorties),
-        "vrp_feasible": bool(vrp.feasible),
-        "vrp_iterations": int(vrp.iterations),
-        "saving_pct": round(100.0 * (split_total - vrp.total) / split_total, 2),
-        "reason": _split_reason(p, scene),
-    }
-    return best, choice
-
-
-def _split_reason(p, scene) -> str:
-    """Which limits the whole tour exceeds, in words."""
-    import numpy as np
-
-    from ..mission.estimate import mission_item_count, path_flight_time
-
-    v = scene.vehicle
-    pp = np.asarray(p.path_point)
-    t = path_flight_time(scene, p.path, pp)
-    n = mission_item_count(len(p.path) - 1, int((pp >= 0).sum()), scene.camera, scene.camera is not None)
-    why = []
-    if v.max_flight_time is not None and t > v.max_flight_time:
-        why.append(f"tour {t:.0f} s > vehicle.max_flight_time {v.max_flight_time:g} s")
-    if v.max_items is not None and n > v.max_items:
-        why.append(f"tour {n} items > vehicle.max_items {v.max_items}")
-    return "; ".join(why)
 
 
 def _mesh_rows(scene, missions):
@@ -203,72 +57,66 @@ def build(
     Every leg is certified clear by an independent check (python-fcl)
     before anything is written; a leg too near an obstacle is exit 1.
     """
-    from ..mission import from_plan
-    from ..planning.planner import plan
-    from ..report import plan_report
-    from ..scene import load_scene
-    from ..verify.certify import certify_mission
+    # The planning stack loads numba-compiled kernels (about 3 s): imported when the command runs, so --help stays fast.
+    from ..mission import from_plan  # noqa: PLC0415 - see above
+    from ..planning.planner import plan  # noqa: PLC0415 - see above
+    from ..report import plan_report  # noqa: PLC0415 - see above
+    from ..sorties.plan import plan_sorties, sortie_rows  # noqa: PLC0415 - see above
+    from ..verify.certify import certify_mission  # noqa: PLC0415 - see above
 
     with fail_cleanly():
-        from ..export.dialects import check_autopilot
-        from ..export.dji_limits import dji_drone as check_drone
-
         if autopilot is not None:
             check_autopilot(autopilot)
         check_drone(dji_drone)
         if output is not None:
             check_output(output)
         if view is not None:
-            from ..view import view_format
-
             view_format(view)
-        sc = load_scene(scene, mesh_cache=not no_cache)
-        if output is not None and sc.origin is None:  # refuse before planning, not after
-            raise ExportError(f"origin: the scene has no `origin`; {output.suffix} files are geodetic and need it")
-        params = sc.planner
-        if seed is not None:
-            params = dataclasses.replace(params, seed=seed)
-        if no_refine:
-            params = dataclasses.replace(params, refine=False)
-        if params is not sc.planner:
-            sc = dataclasses.replace(sc, planner=params)
+        sc = _scene(scene, output, seed, no_refine, no_cache)
         with build_progress(stderr, stderr.is_terminal and not quiet) as (observer, progress):
             p = plan(sc, method="flat" if flat else "hierarchical", observer=observer, progress=progress,
                      workers=workers, scheduler=scheduler)
         sc = p.scene  # with the generated viewpoints, when the scene asks for coverage
         mission = from_plan(p)
-        outputs = []
-        from ..export.dialects import dialect_items
-
         dialect = Dialect(autopilot or sc.vehicle.autopilot, dji_drone.upper())
         n_items = len(dialect_items(mission, dialect.autopilot)) if mission.origin is not None else 0
-        sorties, choice = plan_sorties(p, sc)
-        sortie_rows = None
-        if sorties is not None:
-            missions = [from_plan(dataclasses.replace(p, path=s.path, path_point=s.path_point, order=s.order))
-                        for s in sorties]
-            for i, m in enumerate(missions, start=1):  # every sortie certified before any is written
-                certify_mission(m, sc, what=f"sortie {i}")
-            sortie_rows = [{"points": int(len(s.order)), "length": round(s.length, 1), "time": round(s.time, 1),
-                            "items": int(s.items), "reason": s.reason} for s in sorties]
-            if output is not None:
-                written = write_sorties(missions, output, sc, dialect)
-                for row, (path, _) in zip(sortie_rows, written):
-                    row["file"] = str(path)
-                outputs.extend(path for path, _ in written)
-        else:
-            certify_mission(mission, sc)
-        if sorties is None and output is not None:
-            n_items = write_mission(mission, output, sc, dialect)
-            outputs.append(output)
+        sp = plan_sorties(p, sc)
+        missions = list(sp.missions) if sp is not None else [mission]
+        for i, m in enumerate(missions, start=1):  # every mission certified before any is written
+            certify_mission(m, sc, **({"what": f"sortie {i}"} if sp is not None else {}))
+        rows = sortie_rows(sp) if sp is not None else None
+        outputs, removed = [], ()
+        if output is not None and sp is not None:
+            files = write_sorties(sp.missions, output, sc, dialect)
+            for row, w in zip(rows, files.written):
+                row["file"] = str(w.path)
+                _warn(w.warnings)
+            outputs, removed = [w.path for w in files.written], files.removed
+        elif output is not None:
+            w = write_mission(mission, output, sc, dialect)
+            _warn(w.warnings)
+            n_items, outputs, removed = w.items, [output], remove_stale_sorties(output, 0)
         if view is not None:
-            from ..view import write_view
-
             write_view(view, sc, plan=p, mission=mission)
             outputs.append(view)
-        report = plan_report(p, mission, n_items, outputs, sorties=sortie_rows, sortie_choice=choice,
-                             meshes=_mesh_rows(sc, missions if sorties is not None else [mission]))
-        if json_out:
-            stdout.print(json_text(report.as_dict(), sort_keys=True), markup=False)
-        else:
-            stdout.print(report.summary(), markup=False)
+        report = plan_report(p, mission, n_items, outputs, sorties=rows, sortie_choice=None if sp is None else sp.choice,
+                             meshes=_mesh_rows(sc, missions), removed=removed)
+        stdout.print(json_text(report.as_dict(), sort_keys=True) if json_out else report.summary(), markup=False)
+
+
+def _scene(path: Path, output: Path | None, seed: int | None, no_refine: bool, no_cache: bool):
+    """The scene, with the command line's planner overrides."""
+    sc = load_scene(path, mesh_cache=not no_cache)
+    if output is not None and sc.origin is None:  # refuse before planning, not after
+        raise ExportError(f"origin: the scene has no `origin`; {output.suffix} files are geodetic and need it")
+    params = sc.planner
+    if seed is not None:
+        params = dataclasses.replace(params, seed=seed)
+    if no_refine:
+        params = dataclasses.replace(params, refine=False)
+    return sc if params is sc.planner else dataclasses.replace(sc, planner=params)
+
+
+def _warn(warnings) -> None:
+    for w in warnings:
+        stderr.print(f"warning: {w}", markup=False)

@@ -23,8 +23,9 @@ from typing import Annotated
 
 import typer
 
-from ..errors import ExportError, MissionFileError, MissionPlanError
-from .app import app, fail_cleanly, is_tty, stderr, stdout, json_text
+from ..atomic import check_output_path
+from ..errors import MissionFileError, MissionPlanError
+from .app import app, fail_cleanly, is_tty, json_text, stderr, stdout
 
 __all__ = ["fly"]
 
@@ -32,13 +33,8 @@ _SCENE_SUFFIXES = (".yaml", ".yml")
 
 
 def _check_output(path: Path | None, option: str) -> None:
-    if path is None:
-        return
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise ExportError(f"{option} {str(path)!r}: folder {str(folder)!r} does not exist")
-    if path.is_dir():
-        raise ExportError(f"{option} {str(path)!r}: is a folder")
+    if path is not None:
+        check_output_path(path, option)
 
 
 def _inputs(path: Path, scene_path: Path | None):
@@ -132,6 +128,8 @@ def fly(
             raise MissionFileError("fly: choose --sitl (built-in simulator) or --connect URL (a MAVLink vehicle)")
         _check_output(trajectory, "--trajectory")
         _check_output(plot, "--plot")
+        if model is not None:  # a bad --model fails before any planning or flying
+            model_params(model)
         scn, start, wps, speed, label = _inputs(mission, scene)
         params = model_params(model, scn)
         if speed > params.max_speed:

@@ -45,7 +45,7 @@ def sitl(
     """Run the built-in SITL quadrotor as a MAVLink vehicle until interrupted.
 
     It sends to 127.0.0.1:14550 (QGroundControl) and 127.0.0.1:14540 (MAVSDK),
-    as PX4 SITL does, so `missionplan fly --connect udpin://0.0.0.0:14540`
+    as PX4 SITL does, so `missionplan fly --connect udpin://127.0.0.1:14540`
     reaches it exactly as it would reach PX4.
     """
     with fail_cleanly():

@@ -15,7 +15,7 @@ __all__ = ["upload"]
 @app.command()
 def upload(
     mission: Annotated[Path, typer.Argument(exists=True, dir_okay=False, help="QGroundControl .plan file.")],
-    connect: Annotated[str, typer.Option("--connect", help="MAVSDK connection URL, e.g. udpin://0.0.0.0:14540, "
+    connect: Annotated[str, typer.Option("--connect", help="MAVSDK connection URL, e.g. udpin://127.0.0.1:14540, "
                                          "udpout://HOST:PORT, tcpout://HOST:PORT, serial:///dev/ttyUSB0:57600.")],
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object.")] = False,
     set_yaw_mode: Annotated[bool, typer.Option("--set-yaw-mode", help="On PX4, set MIS_YAWMODE to 0 so that the "

@@ -2,7 +2,7 @@
 
 One code path for every vehicle: a PX4 SITL, a real drone, or the built-in
 simulator (`missionplan.mavlink.vehicle`). :class:`VehicleLink` connects with a
-MAVSDK connection URL (``udpin://0.0.0.0:14540``, ``udpout://HOST:PORT``,
+MAVSDK connection URL (``udpin://127.0.0.1:14540``, ``udpout://HOST:PORT``,
 ``tcpout://HOST:PORT``, ``serial:///dev/ttyUSB0:57600``), then:
 
 * `VehicleLink.upload` sends raw MAVLink items (MISSION_ITEM_INT, yaw in
@@ -102,7 +102,7 @@ class VehicleLink:
     Parameters
     ----------
     url : str
-        MAVSDK connection URL, e.g. ``udpin://0.0.0.0:14540``.
+        MAVSDK connection URL, e.g. ``udpin://127.0.0.1:14540``.
     timeout : float
         Seconds to wait for the vehicle's heartbeat, and for each request.
 

@@ -5,13 +5,17 @@ Part of :mod:`missionplan.mavlink.vehicle`; see there.
 
 from __future__ import annotations
 
+import logging
 import socket
+import struct
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
 __all__ = ["Endpoint", "parse_endpoint", "px4_custom_mode", "Link", "PX4_MAIN_AUTO", "PX4_SUB_AUTO_LOITER",
            "PX4_SUB_AUTO_MISSION", "PX4_SUB_AUTO_RTL", "PX4_SUB_AUTO_LAND"]
+
+log = logging.getLogger("missionplan.sitl")
 
 # PX4 main and sub modes (px4_custom_mode.h).
 PX4_MAIN_AUTO = 4
@@ -99,14 +103,21 @@ class Link:
             pass
 
     def receive(self) -> list:
+        """The messages waiting on the socket (never blocks).
+
+        A socket error (e.g. ICMP port unreachable from an earlier send,
+        reported on this call) ends this turn's reading: the next turn reads
+        on, so an error that persists cannot keep this loop spinning.
+        """
         out = []
         while True:
             try:
                 data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
                 return out
-            except OSError:  # e.g. connection refused reported on the next call
-                continue
+            except OSError as exc:
+                log.debug("link %s: %s", self.endpoint.url, exc)
+                return out
             msgs = self._parse_datagram(data)
             if msgs and self.endpoint.mode == "in":
                 # Only a CRC-checked MAVLink frame moves the output target: a stray datagram
@@ -127,7 +138,7 @@ class Link:
         p.have_prefix_error = False
         try:
             msgs = p.parse_buffer(data) or []
-        except Exception:  # noqa: BLE001 - pymavlink raises on some malformed frames even when robust
+        except (mavlink.MAVError, ValueError, struct.error):  # malformed frames pymavlink raises on
             return []
         return [m for m in msgs if m.get_type() != "BAD_DATA"]
 

@@ -45,6 +45,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import select
+import struct
 import time
 from typing import Callable
 
@@ -235,8 +236,8 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
                 for msg in lk.receive():
                     try:
                         self._handle(msg, lk)
-                    except Exception:  # a malformed message must not kill the vehicle
-                        log.exception("vehicle: cannot handle %s", msg.get_type())
+                    except (ValueError, struct.error) as exc:  # a field value we cannot use: drop the message
+                        log.warning("vehicle: cannot handle %s (%s)", msg.get_type(), exc)
         now = time.monotonic()
         self._advance((now - self._wall0) * self.speedup)
         self._mission_timeouts(now)

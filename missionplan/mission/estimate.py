@@ -18,7 +18,6 @@ Units: metres (local ENU), seconds, m/s, degrees for headings.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -169,11 +168,20 @@ def jerk_limited_time(length, speed: float, accel: float, jerk: float) -> np.nda
 def rest_to_rest_time(length, speed: float, accel: float = ACCEL) -> np.ndarray:
     """Seconds to fly ``length`` metres from rest to rest: trapezoid (or triangle) profile.
 
+    The one rest-to-rest time: the flight-time estimate, the sortie split and
+    VRP, and ``cost: time`` use it. Accelerate at ``accel`` (m/s^2) to
+    ``speed`` (m/s), cruise, brake to a stop; a triangle when the leg is too
+    short to reach ``speed``.
+
     Examples
     --------
     >>> float(rest_to_rest_time(11.0, 1.0, 1.0))
     12.0
+    >>> rest_to_rest_time([11.0, 0.5], speed=1.1, accel=0.5).round(3).tolist()
+    [12.2, 2.0]
     """
+    if not (speed > 0 and accel > 0):
+        raise ValueError(f"speed and accel must be positive (got {speed!r}, {accel!r})")
     L = np.maximum(np.asarray(length, float), 0.0)
     ramp = speed * speed / accel  # metres spent accelerating plus braking
     return np.where(L >= ramp, L / speed + speed / accel, 2.0 * np.sqrt(L / accel))

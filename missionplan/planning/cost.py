@@ -7,9 +7,9 @@ them into the weights the TSPs minimise.
     The leg length itself, metres.
 ``time``
     Seconds on a rest-to-rest trapezoidal speed profile
-    (:func:`missionplan.simulate.trapezoid_time`): ``vehicle.max_speed``,
-    accelerating and braking at the simulator's ``brake_accel``
-    (:class:`sitl.QuadrotorParams`, 1 m/s^2 by default), plus
+    (:func:`missionplan.mission.estimate.rest_to_rest_time`, the flight-time
+    estimate's): ``vehicle.max_speed``, accelerating and braking at the
+    estimate's :data:`~missionplan.mission.estimate.ACCEL`, plus
     ``vehicle.hold_time``. Every inspection point is a stop, so every leg
     between two of them starts and ends at rest.
 ``simulated`` (the paper's Section 3.2)
@@ -33,7 +33,7 @@ import logging
 
 import numpy as np
 
-from ..mission.estimate import ACCEL
+from ..mission.estimate import ACCEL, rest_to_rest_time
 from .paths import walk_predecessors
 
 __all__ = ["zone_weights", "global_weights", "simulated_zone_legs", "alternative_chains", "leg_accel",
@@ -60,10 +60,8 @@ def leg_accel() -> float:
 
 
 def _trapezoid(scene, lengths: np.ndarray) -> np.ndarray:
-    from ..simulate import trapezoid_time
-
     L = np.asarray(lengths, float)
-    W = trapezoid_time(L, scene.vehicle.max_speed, leg_accel(), hold=scene.vehicle.hold_time)
+    W = rest_to_rest_time(L, scene.vehicle.max_speed, leg_accel()) + scene.vehicle.hold_time
     if W.ndim == 2 and W.shape[0] == W.shape[1]:
         np.fill_diagonal(W, 0.0)
     return W

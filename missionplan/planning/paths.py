@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
+from ..geometry.polyline import polyline_length
 from ..geometry.polytope import ObstacleSet, segments_clearance_ok
 from .roadmap import Roadmap
 
@@ -107,11 +108,6 @@ def walk_predecessors(pred_row: np.ndarray, source: int, node: int) -> list[int]
             raise ValueError("not connected")
         out.append(nxt)
     return out[::-1]
-
-
-def polyline_length(points: np.ndarray) -> float:
-    """Metres along a polyline (k, 3)."""
-    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
 
 
 @functools.lru_cache(maxsize=512)

@@ -34,11 +34,11 @@ def test_bridge_mission_flies_every_stop_in_order_within_bounds():
     L = mission.length
     holds = float(mission.hold[mission.stop].sum())
     import sitl
-    from missionplan.simulate import trapezoid_time
+    from missionplan.mission.estimate import rest_to_rest_time
 
     poly = mission.polyline
     ends = [0, 1] + [2 + j for j in stops] + [len(poly) - 2, len(poly) - 1]
     legs = [float(np.linalg.norm(np.diff(poly[a : b + 1], axis=0), axis=1).sum()) for a, b in zip(ends, ends[1:]) if b > a]
-    t_trap = float(trapezoid_time(legs, mission.speed, sitl.QuadrotorParams().brake_accel).sum())
+    t_trap = float(rest_to_rest_time(legs, mission.speed, sitl.QuadrotorParams().brake_accel).sum())
     assert L / mission.speed <= r.total_time <= 1.5 * t_trap + holds, (r.total_time, L, t_trap)
     assert r.min_clearance >= SAFETY_FRACTION * scene.vehicle.clearance

@@ -102,3 +102,27 @@ def test_bad_model_and_output_exit_2(files, tmp_path):
     assert res.exit_code == 2 and "does not exist" in res.output
     res = runner.invoke(app, ["fly", str(plan)])
     assert res.exit_code == 2 and "--sitl" in res.output
+
+
+def test_model_px4_and_scene_model(files, tmp_path):
+    """--model px4 flies the PX4 trajectory model; a scene's vehicle.model px4 is the default; a bad name exits 2."""
+    _, scene, plan = files
+    times = {}
+    for name in ("paper", "px4"):
+        res = runner.invoke(app, ["fly", "--sitl", str(plan), "--scene", str(scene), "--json", "--model", name])
+        assert res.exit_code == 0, res.output
+        out = json.loads(res.stdout)
+        assert out["landed"] and out["waypoints_reached"] == out["waypoints"]
+        times[name] = out["flight_time"]
+    assert times["paper"] != times["px4"]
+    px4_scene = tmp_path / "px4.yaml"
+    px4_scene.write_text(SCENE.replace("hold_time: 1.0}", "hold_time: 1.0, model: px4}"))
+    res = runner.invoke(app, ["fly", "--sitl", str(plan), "--scene", str(px4_scene), "--json"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["flight_time"] == times["px4"]
+    res = runner.invoke(app, ["fly", "--sitl", str(plan), "--model", "ardupilot"])
+    assert res.exit_code == 2 and "paper, px4" in res.output and "Traceback" not in res.output
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(SCENE.replace("hold_time: 1.0}", "hold_time: 1.0, model: dji}"))
+    res = runner.invoke(app, ["fly", "--sitl", str(plan), "--scene", str(bad)])
+    assert res.exit_code == 2 and "vehicle.model" in res.output and "dji" in res.output
