@@ -130,3 +130,22 @@ def test_simulated_plan_is_deterministic():
     a = _plan("simulated")
     b = plan(_tiny("simulated"))
     assert a.path.tobytes() == b.path.tobytes() and a.order.tolist() == b.order.tolist()
+
+
+def test_simulated_weights_fly_the_scene_model():
+    """cost: simulated flies vehicle.model: the px4 weights are the PX4 model's leg times, not the paper's."""
+    import sitl
+
+    p = _plan("distance")
+    rm, legs = _zone(p)
+    sc = _tiny("simulated", model="px4")
+    new, W, rank = cost.simulated_zone_legs(sc, rm, legs)
+    pairs = [q for q in sorted(new.polylines) if q[0] < q[1]][:20]
+    polys = [new.polylines[q] for q in pairs]
+    px4 = sitl.leg_times(sitl.QuadrotorParams.preset("px4"), polys, sc.vehicle.max_speed, True,
+                         acceptance=sc.vehicle.acceptance_radius) + sc.vehicle.hold_time
+    paper = sitl.leg_times(sitl.QuadrotorParams.preset("paper"), polys, sc.vehicle.max_speed, True,
+                           acceptance=sc.vehicle.acceptance_radius) + sc.vehicle.hold_time
+    got = np.array([W[a, b] for a, b in pairs])
+    np.testing.assert_allclose(got, px4)
+    assert np.max(np.abs(got - paper)) > 0.05
