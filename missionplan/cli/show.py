@@ -43,12 +43,14 @@ def show(
     width: Annotated[Optional[int], typer.Option(min=1, max=20000, help="Pixels (PNG) or CSS pixels (HTML; default: the window).", rich_help_panel="Output")] = None,
     height: Annotated[Optional[int], typer.Option(min=1, max=20000, help="Pixels (PNG) or CSS pixels (HTML).", rich_help_panel="Output")] = None,
     dpi: Annotated[Optional[int], typer.Option(min=10, max=2000, help="PNG dots per inch: text and line size (default 100).", rich_help_panel="Output")] = None,
+    parts: Annotated[bool, typer.Option("--parts", help="Also draw the convex parts of each mesh obstacle (orange, translucent) over its triangles.", rich_help_panel="Output")] = False,
 ) -> None:
     """Draw the scene, its roadmap and its tour: an interactive HTML page or a PNG.
 
     Without --mission the scene is planned first (as `build` does) and the
     page also holds the zones and roadmaps. With --mission the file's flight is
-    drawn; a mission that does not belong to the scene is refused.
+    drawn; a mission that does not belong to the scene is refused. A mesh
+    obstacle is drawn by its original triangles; --parts adds its convex parts.
     """
     with fail_cleanly():
         from ..scene import load_scene
@@ -65,7 +67,7 @@ def show(
             say = (lambda msg: stderr.print(msg, markup=False, style="dim")) if is_tty() else None
             plan = make_plan(scene, observer=say)
             mission = _mission_of(plan)
-        written = write_view(output, scene, plan, mission, width=width, height=height, dpi=dpi)
+        written = write_view(output, scene, plan, mission, width=width, height=height, dpi=dpi, parts=parts)
         size = written.stat().st_size
         stdout.print(f"wrote {written} ({size / 1e6:.1f} MB)" if size >= 1e5 else f"wrote {written} ({size} bytes)", markup=False)
 

@@ -47,7 +47,7 @@ def view_format(path) -> str:
 
 
 def write_view(path, scene, plan=None, mission=None, *, width: int | None = None, height: int | None = None,
-               dpi: int | None = None) -> Path:
+               dpi: int | None = None, parts: bool = False) -> Path:
     """Write the view of ``scene`` (and ``plan`` / ``mission``) to ``path``.
 
     Parameters
@@ -64,6 +64,8 @@ def write_view(path, scene, plan=None, mission=None, *, width: int | None = None
         Pixels (PNG), CSS pixels (HTML; default: the whole window).
     dpi : int, optional
         PNG only: dots per inch (default 100).
+    parts : bool
+        Also draw the convex parts of each mesh obstacle (its triangles are always drawn).
 
     Returns
     -------
@@ -84,9 +86,9 @@ def write_view(path, scene, plan=None, mission=None, *, width: int | None = None
     if fmt == "html":
         from .html import html_page
 
-        data: str | bytes = html_page(scene, plan, mission, width=width, height=height)
+        data: str | bytes = html_page(scene, plan, mission, width=width, height=height, parts=parts)
     else:
         from .png import DEFAULT_DPI, png_bytes
 
-        data = png_bytes(scene, plan, mission, width=width, height=height, dpi=dpi or DEFAULT_DPI)
+        data = png_bytes(scene, plan, mission, width=width, height=height, dpi=dpi or DEFAULT_DPI, parts=parts)
     return write_atomic(path, data)

@@ -25,6 +25,8 @@ LEGEND_ZONES = 12
 #: Direction cones along the tour: about this many, one every k segments.
 DIRECTION_CONES = 120
 
+#: Colour of the convex parts of mesh obstacles (``show --parts``).
+PARTS_COLOUR = "#ff7f0e"
 _ZONE_COLOURS = ("#8c8c8c", "#a6761d", "#7570b3", "#66a61e", "#e7298a", "#1b9e77", "#d95f02", "#666666")
 _ROADMAP_COLOURS = ("#4c72b0", "#55a868", "#c44e52", "#8172b2", "#ccb974", "#64b5cd")
 _TOUR_SCALE = "Viridis"
@@ -152,7 +154,7 @@ def _hex_scale(t) -> list[str]:
     return ["#%02x%02x%02x" % tuple(int(round(255 * c)) for c in row[:3]) for row in rgba]
 
 
-def figure(scene, plan=None, mission=None, *, data: ViewData | None = None):
+def figure(scene, plan=None, mission=None, *, data: ViewData | None = None, parts: bool = False):
     """The plotly figure of a scene, with its plan and/or mission when given.
 
     Parameters
@@ -172,7 +174,7 @@ def figure(scene, plan=None, mission=None, *, data: ViewData | None = None):
     """
     import plotly.graph_objects as go
 
-    d = data if data is not None else view_data(scene, plan, mission)
+    d = data if data is not None else view_data(scene, plan, mission, parts=parts)
     traces: list = []
     grouped = len(d.meshes) > LEGEND_ZONES  # one legend entry for all zones: the legend stays short
     for n, m in enumerate(d.meshes):
@@ -190,6 +192,12 @@ def figure(scene, plan=None, mission=None, *, data: ViewData | None = None):
             color=_ZONE_COLOURS[n % len(_ZONE_COLOURS)], opacity=1.0, flatshading=True,
             lighting={"ambient": 0.55, "diffuse": 0.7, "specular": 0.05}, lightposition={"x": 3e4, "y": 6e4, "z": 1e5},
             hovertemplate=f"zone {m.label}<extra></extra>",
+        ))
+    for m in d.parts:  # a mesh's convex parts, translucent over its triangles
+        traces.append(go.Mesh3d(
+            **_xyz(m.vertices), i=m.triangles[:, 0].astype(np.int32), j=m.triangles[:, 1].astype(np.int32),
+            k=m.triangles[:, 2].astype(np.int32), name=f"{m.label} ({len(m.names)} convex)", color=PARTS_COLOUR,
+            opacity=0.35, flatshading=True, hovertemplate=f"{m.label}<extra></extra>",
         ))
     if d.regions:
         a = [box_edges(lo, hi) for _, lo, hi in d.regions]
@@ -234,7 +242,8 @@ def figure(scene, plan=None, mission=None, *, data: ViewData | None = None):
     return fig
 
 
-def html_page(scene, plan=None, mission=None, *, width: int | None = None, height: int | None = None) -> str:
+def html_page(scene, plan=None, mission=None, *, width: int | None = None, height: int | None = None,
+              parts: bool = False) -> str:
     """The self-contained HTML page of :func:`figure` (plotly.js inlined, no network).
 
     Parameters
@@ -244,7 +253,7 @@ def html_page(scene, plan=None, mission=None, *, width: int | None = None, heigh
     """
     import plotly.io as pio
 
-    fig = figure(scene, plan, mission)
+    fig = figure(scene, plan, mission, parts=parts)
     html = pio.to_html(
         fig,
         include_plotlyjs=True,

@@ -116,6 +116,10 @@ class ViewData:
     arrow : float
         Length of the yaw arrows, metres: twice the clearance (at least
         0.5 m), at most 2.5 % of ``size``; marks stay local on large scenes.
+    parts : tuple of ZoneMesh
+        The convex parts the planner avoids for each mesh obstacle (one
+        ZoneMesh per mesh), when asked for (``show --parts``); else empty.
+        ``meshes`` always draws a mesh obstacle's original triangles.
     """
 
     title: str
@@ -130,6 +134,7 @@ class ViewData:
     roadmaps: tuple
     size: float
     arrow: float
+    parts: tuple = ()
 
 
 def scene_extent(scene) -> tuple[np.ndarray, np.ndarray]:
@@ -324,15 +329,33 @@ def _zone_groups(scene, plan) -> list[tuple[str, list[int]]]:
     return groups
 
 
-def _merge(scene, label: str, idx: list[int]) -> ZoneMesh:
-    verts, tris, off = [], [], 0
+def _merge(scene, label: str, idx: list[int], *, as_parts: bool = False) -> ZoneMesh:
+    """One mesh of obstacles ``idx``: a mesh obstacle by its original triangles (once), unless ``as_parts``."""
+    verts, tris, names, off, seen = [], [], [], 0, set()
     for i in idx:
-        p = scene.obstacles[i].polytope
-        v = np.asarray(p.vertices, float)
+        o = scene.obstacles[i]
+        if o.mesh is not None and not as_parts:
+            if id(o.mesh) in seen:
+                continue
+            seen.add(id(o.mesh))
+            v, t, name = np.asarray(o.mesh.vertices, float), np.asarray(o.mesh.faces, np.int64), o.mesh.name
+        else:
+            v, name = np.asarray(o.polytope.vertices, float), o.name
+            t = _outward(v, np.asarray(o.polytope.triangles, np.int64))
         verts.append(v)
-        tris.append(_outward(v, np.asarray(p.triangles, np.int64)) + off)
-        off += len(p.vertices)
-    return ZoneMesh(label, np.vstack(verts), np.vstack(tris), tuple(scene.obstacles[i].name for i in idx))
+        tris.append(t + off)
+        names.append(name)
+        off += len(v)
+    return ZoneMesh(label, np.vstack(verts), np.vstack(tris), tuple(names))
+
+
+def _parts(scene) -> tuple:
+    """A ZoneMesh of the convex parts of each mesh obstacle."""
+    out = []
+    for m in scene.meshes:
+        idx = [i for i, o in enumerate(scene.obstacles) if o.mesh is m]
+        out.append(_merge(scene, f"{m.name} parts", idx, as_parts=True))
+    return tuple(out)
 
 
 def _outward(v: np.ndarray, tri: np.ndarray) -> np.ndarray:
@@ -345,7 +368,8 @@ def _outward(v: np.ndarray, tri: np.ndarray) -> np.ndarray:
     return out
 
 
-def view_data(scene, plan=None, mission=None, *, edge_budget: int = ROADMAP_EDGE_BUDGET) -> ViewData:
+def view_data(scene, plan=None, mission=None, *, edge_budget: int = ROADMAP_EDGE_BUDGET,
+              parts: bool = False) -> ViewData:
     """Gather what the views draw (see :class:`ViewData`).
 
     The tour, visiting order and yaw come from ``mission`` when given (what
@@ -401,4 +425,5 @@ def view_data(scene, plan=None, mission=None, *, edge_budget: int = ROADMAP_EDGE
         roadmaps=tuple(layers),
         size=size,
         arrow=min(0.025 * size, max(0.5, 2.0 * float(scene.vehicle.clearance))),
+        parts=_parts(scene) if parts else (),
     )

@@ -21,11 +21,13 @@ DEFAULT_DPI = 100
 #: Default image size, pixels (width, height).
 DEFAULT_SIZE = (1200, 900)
 
+#: Colour of the convex parts of mesh obstacles (``show --parts``).
+PARTS_COLOUR = "#ff7f0e"
 _ZONE_COLOURS = ("#b0b0b0", "#c9a66b", "#a09cd0", "#9cc97a", "#e79ac4", "#7fc7b1", "#e8a46a", "#999999")
 
 
 def png_bytes(scene, plan=None, mission=None, *, width: int | None = None, height: int | None = None,
-              dpi: int = DEFAULT_DPI, data: ViewData | None = None) -> bytes:
+              dpi: int = DEFAULT_DPI, data: ViewData | None = None, parts: bool = False) -> bytes:
     """The PNG image of a scene and its tour.
 
     Parameters
@@ -49,13 +51,18 @@ def png_bytes(scene, plan=None, mission=None, *, width: int | None = None, heigh
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     w, h = _size(width, height)
-    d = data if data is not None else view_data(scene, plan, mission)
+    d = data if data is not None else view_data(scene, plan, mission, parts=parts)
     fig = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="3d", computed_zorder=False)
     for n, m in enumerate(d.meshes):
         coll = Poly3DCollection(m.vertices[m.triangles], facecolors=_ZONE_COLOURS[n % len(_ZONE_COLOURS)],
                                 edgecolors=_ZONE_COLOURS[n % len(_ZONE_COLOURS)], linewidths=0.2, shade=True)
+        coll.set_label(m.label)
+        ax.add_collection3d(coll)
+    for m in d.parts:  # a mesh's convex parts, translucent, in another colour
+        coll = Poly3DCollection(m.vertices[m.triangles], facecolors=PARTS_COLOUR, edgecolors=PARTS_COLOUR,
+                                linewidths=0.3, alpha=0.3)
         coll.set_label(m.label)
         ax.add_collection3d(coll)
     if len(d.points):
