@@ -32,6 +32,8 @@ CASES: dict[str, tuple[str, dict | None, tuple[str, ...], tuple[str, ...]]] = {
     "tiny": ("tests/data/scenes/tiny.yaml", None, (".plan", ".waypoints"), ()),
     "tiny-flat": ("tests/data/scenes/tiny.yaml", None, (".plan",), ("--flat",)),
     "tiny-seed": ("tests/data/scenes/tiny.yaml", None, (".plan",), ("--seed", "3")),
+    "tiny-coverage": ("tests/data/scenes/tiny.yaml", {"camera": {"hfov": 70.0, "vfov": 52.0},
+                                                      "coverage": {"resolution": 0.25}}, (".plan",), ()),
 }
 
 # Report fields that are measurements of this run, not results
