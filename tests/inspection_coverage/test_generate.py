@@ -130,3 +130,29 @@ def test_measure_a_hand_made_mission_and_refuse_a_scene_without_coverage(tmp_pat
     scene.write_text(yaml.safe_dump(plain))
     bad = subprocess.run(run + ["--scene", str(scene)], capture_output=True, text=True)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "coverage" in bad.stderr
+
+
+def test_unreachable_goal_names_the_surfaces(monkeypatch, tmp_path, box_mapping):
+    """When the candidates cannot give min_views to enough area, build exits 1 naming the short surfaces.
+
+    The witness search is switched off (as if the lattice cameras were all
+    there is), and min_views 3 with goal 1 asks for more than they give.
+    """
+    from typer.testing import CliRunner
+
+    import missionplan.coverage.generate as G
+    from missionplan.cli import app
+    from missionplan.errors import CoverageError
+
+    real = G.probe
+    monkeypatch.setattr(G, "probe", lambda model, samples, index=None, want=1: real(model, samples, index[:0], want))
+    data = dict(box_mapping, coverage={"min_views": 16, "goal": 1.0, "resolution": 0.25})
+    scene = tmp_path / "box.yaml"
+    scene.write_text(yaml.safe_dump(data))
+    with pytest.raises(CoverageError) as err:
+        generate_viewpoints(__import__("missionplan.scene", fromlist=["load_scene"]).load_scene(scene))
+    assert err.value.surfaces and all(s.startswith("block:") for s in err.value.surfaces)
+    out = tmp_path / "box.plan"
+    res = CliRunner().invoke(app, ["build", str(scene), "-o", str(out)])
+    assert res.exit_code == 1 and "coverage.goal 1 cannot be reached" in res.output and "short: block:" in res.output
+    assert not out.exists()
