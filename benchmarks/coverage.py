@@ -49,6 +49,7 @@ from scipy.spatial import ConvexHull
 ROOT = Path(__file__).resolve().parent.parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
+import missionplan.coverage.select as S  # noqa: E402
 from missionplan.coverage import generate_viewpoints, measure  # noqa: E402
 from missionplan.coverage.visibility import free_positions  # noqa: E402
 from missionplan.examples import bridge, gas_station  # noqa: E402
@@ -125,25 +126,48 @@ def _median_time(fn, repeats: int = 3) -> float:
     return statistics.median(times)
 
 
-def run_case(name: str, min_views: int, overlaps) -> list[dict]:
+def run_case(name: str, overlaps) -> list[dict]:
+    """Ours at min_views 1 and 2, and the layered scan at each overlap (planned once, measured at both)."""
     raw = SCENES[name]()
-    scene = coverage_scene(raw, min_views)
-    t = time.perf_counter()
-    p = plan(scene)
-    t_plan = time.perf_counter() - t
-    c = p.coverage
-    rows = [{"scene": name, "min_views": min_views, "method": "ours", "viewpoints": c.viewpoints,
-             "fraction": round(c.fraction, 4), "covered_m2": round(c.covered_m2, 1),
-             "coverable_m2": round(c.coverable_m2, 1), "tour_m": round(p.length, 1),
-             "seconds": round(p.timings.get("coverage", 0.0), 2), "plan_seconds": round(t_plan, 2), "dropped": 0}]
-    for overlap in overlaps:
-        pos, yaw, pitch, dropped = structure_scan(scene, overlap)
-        r = measure(scene, pos, yaw, pitch)
-        q = plan(coverage_scene(raw, min_views, pos, yaw)) if len(pos) else None
-        rows.append({"scene": name, "min_views": min_views, "method": f"layered scan, overlap {overlap:g}",
-                     "viewpoints": len(pos), "fraction": round(r.fraction, 4), "covered_m2": round(r.covered_m2, 1),
-                     "coverable_m2": round(r.coverable_m2, 1), "tour_m": round(q.length, 1) if q else 0.0,
-                     "seconds": round(r.seconds, 2), "plan_seconds": 0.0, "dropped": dropped})
+    rows = []
+    scans = {}
+    for min_views in (1, 2):
+        first = len(rows)
+        scene = coverage_scene(raw, min_views)
+        t = time.perf_counter()
+        p = plan(scene)
+        t_plan = time.perf_counter() - t
+        c = p.coverage
+        rows.append({"scene": name, "min_views": min_views, "method": "ours", "viewpoints": c.viewpoints,
+                     "fraction": round(c.fraction, 4), "covered_m2": round(c.covered_m2, 1),
+                     "coverable_m2": round(c.coverable_m2, 1), "tour_m": round(p.length, 1),
+                     "seconds": round(p.timings.get("coverage", 0.0), 2), "plan_seconds": round(t_plan, 2),
+                     "dropped": 0})
+        if min_views == 1:  # the tour-aware tie-break off: does it shorten the tour?
+            S.TOUR_SLACK, slack = 0.0, S.TOUR_SLACK
+            try:
+                p0 = plan(coverage_scene(raw, min_views))
+            finally:
+                S.TOUR_SLACK = slack
+            rows.append({"scene": name, "min_views": min_views, "method": "ours, no tour tie-break",
+                         "viewpoints": p0.coverage.viewpoints, "fraction": round(p0.coverage.fraction, 4),
+                         "covered_m2": round(p0.coverage.covered_m2, 1), "coverable_m2": round(p0.coverage.coverable_m2, 1),
+                         "tour_m": round(p0.length, 1), "seconds": round(p0.timings.get("coverage", 0.0), 2),
+                         "plan_seconds": 0.0, "dropped": 0})
+        for overlap in overlaps:
+            if overlap not in scans:
+                pos, yaw, pitch, dropped = structure_scan(scene, overlap)
+                q = plan(coverage_scene(raw, min_views, pos, yaw)) if len(pos) else None
+                scans[overlap] = (pos, yaw, pitch, dropped, q.length if q else 0.0)
+            pos, yaw, pitch, dropped, tour = scans[overlap]
+            r = measure(scene, pos, yaw, pitch)
+            rows.append({"scene": name, "min_views": min_views, "method": f"layered scan, overlap {overlap:g}",
+                         "viewpoints": len(pos), "fraction": round(r.fraction, 4),
+                         "covered_m2": round(r.covered_m2, 1), "coverable_m2": round(r.coverable_m2, 1),
+                         "tour_m": round(tour, 1), "seconds": round(r.seconds, 2), "plan_seconds": 0.0,
+                         "dropped": dropped})
+        for r in rows[first:]:
+            print(*(f"{k}={v}" for k, v in r.items()), flush=True, file=sys.stderr)
     return rows
 
 
@@ -167,8 +191,7 @@ def main(argv=None) -> int:
     overlaps = [float(a) for a in (sys.argv[1:] if argv is None else argv)] or [0.3, 0.7]
     rows = []
     for name in SCENES:
-        for mv in (1, 2):
-            rows += run_case(name, mv, overlaps)
+        rows += run_case(name, overlaps)
     keys = list(rows[0])
     print("| scene | min_views | method | viewpoints | covered / coverable m2 | fraction | tour m |")
     print("|---|---|---|---|---|---|---|")

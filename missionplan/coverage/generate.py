@@ -19,11 +19,14 @@ from scipy.spatial import cKDTree
 
 from ..errors import CoverageError
 from .measure import CoverageResult, prepare, result_of
-from .select import greedy_cover, prune, seed_candidates, seed_spacing, tiling_candidates, visibility_matrix
+from .select import exchange, greedy_cover, prune, seed_candidates, seed_spacing, tiling_candidates, visibility_matrix
 from .spec import RESERVED_PREFIX
 from .visibility import probe, seen_pairs
 
-__all__ = ["Viewpoints", "generate_viewpoints", "with_viewpoints"]
+__all__ = ["Viewpoints", "generate_viewpoints", "with_viewpoints", "EXCHANGE_REACH"]
+
+#: Chosen cameras nearer each other than this many ``distance`` maxima are tried as two-for-one exchanges.
+EXCHANGE_REACH = 1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,6 +88,9 @@ def generate_viewpoints(scene, spec=None) -> Viewpoints:
             f"coverage.goal {goal:g} cannot be reached: at most {reachable:.2f} of {area.sum():.2f} m2 coverable "
             f"can get min_views {mv}", [u["surface"] for u in short.uncovered])
     selected, views = greedy_cover(M, area, mv, target, cams)
+    selected = prune(M, selected, views, area, mv, target)
+    selected = exchange(M, selected, area, mv, target, cams, reach=EXCHANGE_REACH * prep.model.dmax)
+    views = np.asarray(M[selected].sum(axis=0)).ravel().astype(np.int64)
     selected = prune(M, selected, views, area, mv, target)
     views = np.asarray(M[selected].sum(axis=0)).ravel().astype(np.int64)
     result = result_of(prep, views, len(selected), time.perf_counter() - t)

@@ -5,7 +5,7 @@ Candidates come from two places:
 * a lattice over each surface: one seed sample per cube of side
   ``seed_spacing`` (about half the camera footprint at the middle distance),
   and from each seed a camera along the normal and four tilted half the
-  incidence limit towards the face's tangents, at two distances, aimed at
+  incidence limit towards the face's tangents, at 65 % of the distance range, aimed at
   the seed; cameras that are not free are dropped. Cameras over one face
   lie on its offset face in rows, which the tour chains cheaply;
 * witnesses: for each coverable sample that the lattice cameras see fewer
@@ -18,7 +18,10 @@ multicover: repeatedly take the camera adding the most still-needed area
 ``min_views`` views; among cameras within ``tour_slack`` of the best gain,
 the one nearest the previous pick (a tour-aware tie-break). Then redundancy
 removal (:func:`prune`): drop, last pick first, every camera whose removal
-keeps the goal. Everything is deterministic: ties go to the lower index.
+keeps the goal; then two-for-one exchanges (:func:`exchange`): two nearby
+chosen cameras give way to one candidate whenever the goal still holds, and
+redundancy removal once more. Everything is deterministic: ties go to the
+lower index.
 """
 
 from __future__ import annotations
@@ -30,10 +33,10 @@ from scipy.sparse import csr_matrix
 
 from .visibility import _tangents, aim, free_positions
 
-__all__ = ["tiling_candidates", "seed_candidates", "visibility_matrix", "greedy_cover", "prune", "seed_spacing", "TOUR_SLACK"]
+__all__ = ["exchange", "tiling_candidates", "seed_candidates", "visibility_matrix", "greedy_cover", "prune", "seed_spacing", "TOUR_SLACK"]
 
 #: Where lattice cameras stand, as fractions of the way from ``distance`` min to max.
-LATTICE_DISTANCES = (0.5, 0.8)
+LATTICE_DISTANCES = (0.65,)
 
 #: Seed spacing as a fraction of the smaller footprint side at the middle distance.
 SEED_FRACTION = 0.5
@@ -125,13 +128,14 @@ def visibility_matrix(cam_idx, sample_idx, n_cams: int, n_samples: int) -> csr_m
 
 
 def greedy_cover(M: csr_matrix, area: np.ndarray, min_views: int, target: float, positions,
-                 tour_slack: float = TOUR_SLACK):
+                 tour_slack: float | None = None):
     """Greedy weighted multicover of samples by cameras (rows of ``M``), until ``target`` m^2 is covered.
 
     Samples seen by fewer than ``min_views`` cameras cannot be covered and
     carry no weight. Returns ``(selected, views)``: camera indices in pick
     order and the views each sample got.
     """
+    tour_slack = TOUR_SLACK if tour_slack is None else tour_slack
     seen = np.asarray(M.sum(axis=0)).ravel()
     need = np.where(seen >= min_views, min_views, 0).astype(np.int64)
     views = np.zeros(M.shape[1], np.int64)
@@ -191,3 +195,63 @@ def prune(M: csr_matrix, selected: np.ndarray, views: np.ndarray, area: np.ndarr
             views[row] -= 1
             covered -= lost
     return selected[keep]
+
+
+def exchange(M: csr_matrix, selected: np.ndarray, area: np.ndarray, min_views: int, target: float, positions,
+             reach: float, passes: int = 2) -> np.ndarray:
+    """Two-for-one exchanges: replace two nearby chosen cameras by one candidate whenever the goal still holds.
+
+    For each pair of chosen cameras within ``reach`` of each other, a
+    replacement is credited only for the samples the pair's removal leaves
+    one view short (a conservative gain); the lowest-index candidate making
+    up the loss wins. Up to ``passes`` passes, or until one changes nothing.
+    """
+    from scipy.spatial import cKDTree  # the pair search only
+
+    csc = M.tocsc()
+    sel = [int(j) for j in selected]
+    views = np.asarray(M[sel].sum(axis=0)).ravel().astype(np.int64)
+    covered = float(area[views >= min_views].sum())
+    inj = np.zeros(M.shape[1], bool)
+    ink = np.zeros(M.shape[1], bool)
+    for _ in range(passes):
+        changed = False
+        chosen = np.zeros(M.shape[0], bool)
+        chosen[sel] = True
+        for a, b in sorted(cKDTree(positions[sel]).query_pairs(reach)) if len(sel) > 1 else []:
+            j, k = sel[a], sel[b]
+            if j < 0 or k < 0:
+                continue
+            rj, rk = M.indices[M.indptr[j]:M.indptr[j + 1]], M.indices[M.indptr[k]:M.indptr[k + 1]]
+            inj[rj] = True
+            ink[rk] = True
+            rows = np.concatenate([rj, rk[~inj[rk]]])
+            after = views[rows] - inj[rows] - ink[rows]
+            inj[rj] = False
+            ink[rk] = False
+            short = (views[rows] >= min_views) & (after < min_views)
+            lost = float(area[rows[short]].sum())
+            need = target - (covered - lost)
+            if need <= 1e-12:
+                continue  # redundancy removal's business
+            fix = rows[after == min_views - 1]
+            fix = fix[area[fix] > 0]
+            reps = csc.indptr[fix + 1] - csc.indptr[fix]
+            idx = np.repeat(csc.indptr[fix] - np.cumsum(reps) + reps, reps) + np.arange(reps.sum())
+            gains = np.bincount(csc.indices[idx], weights=np.repeat(area[fix], reps), minlength=M.shape[0])
+            ok = np.flatnonzero((gains >= need - 1e-12) & ~chosen)
+            if not len(ok):
+                continue
+            c = int(ok[0])
+            views[rj] -= 1
+            views[rk] -= 1
+            views[M.indices[M.indptr[c]:M.indptr[c + 1]]] += 1
+            covered = float(area[views >= min_views].sum())
+            chosen[[j, k]] = False
+            chosen[c] = True
+            sel[a], sel[b] = c, -1
+            changed = True
+        sel = [j for j in sel if j >= 0]
+        if not changed:
+            break
+    return np.asarray(sel, int)
