@@ -44,7 +44,7 @@ from scipy.spatial import HalfspaceIntersection, QhullError
 from .polytope import Polytope, from_vertices
 
 __all__ = ["Decomposition", "decompose", "cache_folder", "containment_margin", "enlarge", "VERSION",
-           "TARGET", "MAX_DEPTH", "SLACK"]
+           "TARGET", "MAX_DEPTH", "SLACK", "REMESH_FACES"]
 
 #: Bump when the decomposition or the proof changes (old cache entries are then ignored).
 VERSION = 3
@@ -54,6 +54,10 @@ TARGET = 0.01
 MAX_DEPTH = 10
 #: Metres added to the proven enlargement (rounding of the re-hulled parts).
 SLACK = 1e-6
+#: A closed body with more faces than this is remeshed by CoACD first (``preprocess_mode="on"``):
+#: its time then depends on the remesh resolution, not on the face count (on this machine a
+#: clean 50,000-face mesh took minutes with the remesh off); smaller bodies are used as they are.
+REMESH_FACES = 5000
 #: CoACD settings beside ``threshold`` (fixed: they are part of the cache key).
 COACD_SETTINGS = {"max_convex_hull": -1, "resolution": 2000, "mcts_nodes": 20, "mcts_iterations": 150,
                   "mcts_max_depth": 3, "max_ch_vertex": 256, "seed": 0}
@@ -92,7 +96,7 @@ def cache_folder() -> Path:
 def _key(mesh, concavity: float, preprocess: str) -> str:
     import coacd  # heavy optional stack: only scenes with mesh obstacles need it
 
-    settings = dict(COACD_SETTINGS, threshold=concavity, preprocess=preprocess,
+    settings = dict(COACD_SETTINGS, threshold=concavity, preprocess=preprocess, remesh=REMESH_FACES,
                     coacd=getattr(coacd, "__version__", "?"), version=VERSION, target=TARGET, depth=MAX_DEPTH)
     text = mesh.digest + json.dumps(settings, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -203,7 +207,8 @@ def _closed_parts(mesh, concavity: float, preprocess: str) -> list:
 
     hulls = []
     for v, f, convex in _bodies(mesh):
-        vertex_sets = [v] if convex else _run_coacd(SimpleNamespace(vertices=v, faces=f), concavity, preprocess)
+        mode = "on" if len(f) > REMESH_FACES else preprocess
+        vertex_sets = [v] if convex else _run_coacd(SimpleNamespace(vertices=v, faces=f), concavity, mode)
         for pts in vertex_sets:
             try:
                 hulls.append(from_vertices(pts))
