@@ -41,6 +41,8 @@ def sitl(
                                               "else paper), or a quadrotor parameters YAML.")] = None,
     exit_after_landing: Annotated[bool, typer.Option("--exit-after-landing", help="Stop after the first landing "
                                                      "or crash and print the flight as JSON.")] = False,
+    autopilot: Annotated[str, typer.Option("--autopilot", help="Personality: px4 (default) or ardupilot "
+                                           "(ArduCopter: heartbeat, modes, mission order; docs/sitl.md).")] = "px4",
 ) -> None:
     """Run the built-in SITL quadrotor as a MAVLink vehicle until interrupted.
 
@@ -49,7 +51,11 @@ def sitl(
     reaches it exactly as it would reach PX4.
     """
     with fail_cleanly():
-        vehicle, flight = _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_landing)
+        from ..export.dialects import check_autopilot
+
+        check_autopilot(autopilot)
+        vehicle, flight = _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_landing,
+                                        autopilot)
         stderr.print(f"sitl: vehicle at {vehicle.home[0]:.7f}, {vehicle.home[1]:.7f}, {vehicle.home[2]:.2f} m; "
                      f"sending to {', '.join(lk.endpoint.url for lk in vehicle.links)}; speedup {speedup:g}",
                      markup=False)
@@ -58,7 +64,7 @@ def sitl(
             stdout.print(json_text(flight["record"], sort_keys=True), markup=False)
 
 
-def _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_landing):
+def _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_landing, autopilot="px4"):
     from ..mavlink.vehicle import DEFAULT_OUTS, MavlinkVehicle
 
     if (scene is None) == (home is None):
@@ -93,9 +99,14 @@ def _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_l
                 flight["end"] = True
 
     try:
-        vehicle = MavlinkVehicle(home=where, scene=loaded, outs=tuple(out) if out else DEFAULT_OUTS,
-                                 speedup=speedup, bind_host=bind, params=params, yaw_mode=yaw_mode,
-                                 on_event=on_event)
+        kw = dict(home=where, scene=loaded, outs=tuple(out) if out else DEFAULT_OUTS, speedup=speedup,
+                  bind_host=bind, params=params, on_event=on_event)
+        if autopilot == "ardupilot":
+            from ..mavlink.arducopter import ArduCopterVehicle
+
+            vehicle = ArduCopterVehicle(**kw)
+        else:
+            vehicle = MavlinkVehicle(yaw_mode=yaw_mode, **kw)
     except ValueError as exc:
         raise SceneError("--out" if "://" in str(exc) else "sitl", str(exc)) from None
     except OSError as exc:

@@ -22,14 +22,20 @@ def upload(
                                                "vehicle follows the waypoints' yaw.")] = False,
     timeout: Annotated[float, typer.Option("--timeout", min=0.5, help="Seconds to wait for the vehicle and for "
                                            "each request.")] = 10.0,
+    force: Annotated[bool, typer.Option("--force", help="Upload even when the vehicle's autopilot (from its "
+                                        "heartbeat) is not the one the mission was written for.")] = False,
 ) -> None:
     """Upload MISSION to a MAVLink vehicle through MAVSDK, download it back and compare item by item."""
     from ..mavlink.client import VehicleLink, report_json, upload_mission
+    from ..mavlink.dialect import check_dialect, plan_autopilot, system_autopilot
 
     with fail_cleanly():
         with VehicleLink(connect, timeout=timeout) as link:
+            forced = check_dialect(plan_autopilot(mission), system_autopilot(link.system), force=force)
             items, home = link.import_plan(mission)
             report = upload_mission(link, items, set_yaw_mode=set_yaw_mode, home=home)
+        if forced:
+            stderr.print(f"warning: {forced}", markup=False)
         for w in report.warnings:
             stderr.print(f"warning: {w}", markup=False)
         if json_out:

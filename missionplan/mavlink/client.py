@@ -246,6 +246,9 @@ class VehicleLink:
 
     def check_yaw_mode(self, *, set_zero: bool = False) -> tuple[int | None, bool, list]:
         """Read PX4's MIS_YAWMODE; set it to 0 when asked. Returns (value, was_set, warnings)."""
+        if self.autopilot == "ARDUPILOT":
+            return None, False, ["autopilot ARDUPILOT: ArduCopter ignores waypoint yaw (param 4); only CONDITION_YAW "
+                                 "items set headings (missionplan build --autopilot ardupilot writes them)"]
         if self.autopilot != "PX4":
             return None, False, [f"autopilot {self.autopilot}: its yaw behaviour is not checked; make sure it "
                                  "follows waypoint yaw (param 4)"]
@@ -382,6 +385,8 @@ def upload_mission(link: VehicleLink, items, *, set_yaw_mode: bool = False, time
     rep = UploadReport(url=link.url, autopilot=link.autopilot, items=len(items), connect_s=link.connect_s)
     rep.warnings += _yaw_warnings(items)
     rep.yaw_mode, rep.yaw_mode_set, warn = link.check_yaw_mode(set_zero=set_yaw_mode)
+    if link.autopilot == "ARDUPILOT" and any(int(it.command) == 115 for it in items):
+        warn = []  # the ArduPilot dialect: headings in CONDITION_YAW, as ArduCopter wants
     rep.warnings += warn
     for w in rep.warnings:
         log.warning("%s", w)

@@ -20,6 +20,9 @@ __all__ = ["Telemetry"]
 class Telemetry:
     """Periodic and on-change telemetry of the vehicle's state."""
 
+    #: MAV_AUTOPILOT of the heartbeat (a personality speaks for another autopilot).
+    AUTOPILOT = mavlink.MAV_AUTOPILOT_PX4
+
     def _due(self, key: str, now: float, period: float) -> bool:
         if now >= self._next.get(key, 0.0):
             self._next[key] = now + period
@@ -55,7 +58,7 @@ class Telemetry:
                 base |= A.MAV_MODE_FLAG_SAFETY_ARMED
             status = (A.MAV_STATE_EMERGENCY if self.crashed else A.MAV_STATE_ACTIVE if self.armed
                       else A.MAV_STATE_STANDBY)
-            self._send(self.mav.heartbeat_encode(A.MAV_TYPE_QUADROTOR, A.MAV_AUTOPILOT_PX4, base, self.mode, status))
+            self._send(self.mav.heartbeat_encode(A.MAV_TYPE_QUADROTOR, self.AUTOPILOT, base, self.mode, status))
         if self._due("position", now, max(0.02, 0.1 / self.speedup)):  # ~10 Hz of simulated time, 50 Hz at most
             lat, lon, alt = enu_to_geodetic(self.position[None, :], self.origin)
             v = self.velocity
