@@ -128,6 +128,10 @@ class ArduCopterVehicle(MavlinkVehicle):
 
     # ------------------------------------------------------------------ mission -> waypoints
 
+    def _feasibility(self, items) -> str | None:
+        """ArduCopter stores any mission; AUTO checks for a take-off only when armed on the ground."""
+        return None
+
     def _build_plan(self, items: list):
         """Fly items 1.. (0 is home); headings as ArduCopter sets them (module docstring)."""
         plan = onboard_plan(items[1:], home=self.home, origin=self.origin, scene=self.scene,

@@ -136,6 +136,10 @@ class MissionProtocol:
             self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_UNSUPPORTED, 0), link)
             self.upload = None
 
+    def _feasibility(self, items) -> str | None:
+        """Why the autopilot would not fly stored items (PX4's checks), or None."""
+        return feasibility_refusal(items)
+
     def _replace_mission(self, items: list, src, link, mtype: int = 0) -> None:
         was_flying = self.flight is not None
         old_current = self.current
@@ -146,7 +150,7 @@ class MissionProtocol:
         self.on_event("uploaded", {"partner": tuple(src), "items": list(items), "t": self.t})
         self._send(self.mav.mission_ack_encode(src[0], src[1], mavlink.MAV_MISSION_ACCEPTED, mtype), link)
         self.statustext(mavlink.MAV_SEVERITY_INFO, f"mission accepted: {len(items)} items")
-        self.mission_refusal = feasibility_refusal(items)
+        self.mission_refusal = self._feasibility(items)
         if self.mission_refusal:  # stored, as PX4 stores it, but not flown
             self.statustext(mavlink.MAV_SEVERITY_CRITICAL, self.mission_refusal)
         descending = self._mode_is(PX4_SUB_AUTO_RTL) or self._mode_is(PX4_SUB_AUTO_LAND)
