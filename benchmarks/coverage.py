@@ -49,7 +49,7 @@ from scipy.spatial import ConvexHull
 ROOT = Path(__file__).resolve().parent.parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-import missionplan.coverage.select as S  # noqa: E402
+import missionplan.coverage.generate as G  # noqa: E402
 from missionplan.coverage import generate_viewpoints, measure  # noqa: E402
 from missionplan.coverage.visibility import free_positions  # noqa: E402
 from missionplan.examples import bridge, gas_station  # noqa: E402
@@ -143,13 +143,13 @@ def run_case(name: str, overlaps) -> list[dict]:
                      "coverable_m2": round(c.coverable_m2, 1), "tour_m": round(p.length, 1),
                      "seconds": round(p.timings.get("coverage", 0.0), 2), "plan_seconds": round(t_plan, 2),
                      "dropped": 0})
-        if min_views == 1:  # the tour-aware tie-break off: does it shorten the tour?
-            S.TOUR_SLACK, slack = 0.0, S.TOUR_SLACK
+        if min_views == 1:  # the tour-aware relocation off: what does it buy?
+            G.relocate, real = (lambda M, sel, *a, **k: sel), G.relocate
             try:
                 p0 = plan(coverage_scene(raw, min_views))
             finally:
-                S.TOUR_SLACK = slack
-            rows.append({"scene": name, "min_views": min_views, "method": "ours, no tour tie-break",
+                G.relocate = real
+            rows.append({"scene": name, "min_views": min_views, "method": "ours, no tour-aware relocation",
                          "viewpoints": p0.coverage.viewpoints, "fraction": round(p0.coverage.fraction, 4),
                          "covered_m2": round(p0.coverage.covered_m2, 1), "coverable_m2": round(p0.coverage.coverable_m2, 1),
                          "tour_m": round(p0.length, 1), "seconds": round(p0.timings.get("coverage", 0.0), 2),

@@ -19,7 +19,7 @@ from scipy.spatial import cKDTree
 
 from ..errors import CoverageError
 from .measure import CoverageResult, prepare, result_of
-from .select import exchange, greedy_cover, prune, seed_candidates, seed_spacing, tiling_candidates, visibility_matrix
+from .select import exchange, greedy_cover, relocate, prune, seed_candidates, seed_spacing, tiling_candidates, visibility_matrix
 from .spec import RESERVED_PREFIX
 from .visibility import probe, seen_pairs
 
@@ -92,6 +92,7 @@ def generate_viewpoints(scene, spec=None) -> Viewpoints:
     selected = exchange(M, selected, area, mv, target, cams, reach=EXCHANGE_REACH * prep.model.dmax)
     views = np.asarray(M[selected].sum(axis=0)).ravel().astype(np.int64)
     selected = prune(M, selected, views, area, mv, target)
+    selected = relocate(M, selected, area, mv, target, cams, scene.depot)
     views = np.asarray(M[selected].sum(axis=0)).ravel().astype(np.int64)
     result = result_of(prep, views, len(selected), time.perf_counter() - t)
     return Viewpoints(positions=cams[selected], yaw=np.round(yaw[selected], 6), pitch=np.round(pitch[selected], 6),

@@ -15,12 +15,15 @@ Candidates come from two places:
 Selection (:func:`greedy_cover`) is the greedy algorithm for weighted set
 multicover: repeatedly take the camera adding the most still-needed area
 (sample area times missing views), until ``goal`` of the coverable area has
-``min_views`` views; among cameras within ``tour_slack`` of the best gain,
-the one nearest the previous pick (a tour-aware tie-break). Then redundancy
-removal (:func:`prune`): drop, last pick first, every camera whose removal
-keeps the goal; then two-for-one exchanges (:func:`exchange`): two nearby
-chosen cameras give way to one candidate whenever the goal still holds, and
-redundancy removal once more. Everything is deterministic: ties go to the
+``min_views`` views (``tour_slack`` > 0 would let the camera nearest the
+previous pick win among those within that share of the best gain; measured
+on the bridge and the gas station it saved nothing, so it is 0). Then
+redundancy removal (:func:`prune`): drop, last pick first, every camera
+whose removal keeps the goal; two-for-one exchanges (:func:`exchange`): two
+nearby chosen cameras give way to one candidate whenever the goal still
+holds; redundancy removal once more; and the tour-aware step
+(:func:`relocate`): in the order of the straight-line tour, each camera moves
+to the candidate that shortens its detour most while the goal holds. Everything is deterministic: ties go to the
 lower index.
 """
 
@@ -33,7 +36,7 @@ from scipy.sparse import csr_matrix
 
 from .visibility import _tangents, aim, free_positions
 
-__all__ = ["exchange", "tiling_candidates", "seed_candidates", "visibility_matrix", "greedy_cover", "prune", "seed_spacing", "TOUR_SLACK"]
+__all__ = ["relocate", "exchange", "tiling_candidates", "seed_candidates", "visibility_matrix", "greedy_cover", "prune", "seed_spacing", "TOUR_SLACK"]
 
 #: Where lattice cameras stand, as fractions of the way from ``distance`` min to max.
 LATTICE_DISTANCES = (0.65,)
@@ -41,8 +44,9 @@ LATTICE_DISTANCES = (0.65,)
 #: Seed spacing as a fraction of the smaller footprint side at the middle distance.
 SEED_FRACTION = 0.5
 
-#: Cameras whose gain is within this fraction of the best compete on distance to the previous pick.
-TOUR_SLACK = 0.1
+#: Cameras whose gain is within this fraction of the best compete on distance to the previous pick
+#: (0: plain greedy; 0.1 saved nothing on the shipped scenes, see benchmarks/coverage.py's history).
+TOUR_SLACK = 0.0
 
 
 def seed_spacing(model) -> float:
@@ -253,5 +257,58 @@ def exchange(M: csr_matrix, selected: np.ndarray, area: np.ndarray, min_views: i
             changed = True
         sel = [j for j in sel if j >= 0]
         if not changed:
+            break
+    return np.asarray(sel, int)
+
+
+def relocate(M: csr_matrix, selected: np.ndarray, area: np.ndarray, min_views: int, target: float, positions,
+             depot, passes: int = 2) -> np.ndarray:
+    """Tour-aware relocation: move each chosen camera to the candidate shortening its straight-line detour.
+
+    The chosen cameras are put in the order of the obstacle-free Euclidean
+    tour from ``depot`` (LKH). Each camera in turn may be replaced by any
+    candidate credited (conservatively, as in :func:`exchange`) with the
+    samples its removal leaves short, whichever makes
+    ``|prev - c| + |c - next|`` smallest; the goal keeps holding throughout.
+    Returns the cameras in that tour order.
+    """
+    from ..planning.tour import lkh_euclidean  # the tour module (elkai) only here
+
+    if len(selected) < 3:
+        return np.asarray(selected, int)
+    csc = M.tocsc()
+    ring = np.asarray(lkh_euclidean(np.vstack([depot, positions[selected]])))[:-1]
+    sel = [int(selected[k - 1]) for k in ring if k > 0]
+    views = np.asarray(M[sel].sum(axis=0)).ravel().astype(np.int64)
+    covered = float(area[views >= min_views].sum())
+    chosen = np.zeros(M.shape[0], bool)
+    chosen[sel] = True
+    for _ in range(passes):
+        moved = False
+        for i, j in enumerate(sel):
+            prev = depot if i == 0 else positions[sel[i - 1]]
+            nxt = depot if i == len(sel) - 1 else positions[sel[i + 1]]
+            rj = M.indices[M.indptr[j]:M.indptr[j + 1]]
+            short = rj[(views[rj] == min_views) & (area[rj] > 0)]
+            need = target - (covered - float(area[short].sum()))
+            fix = short if need > 1e-12 else short[:0]
+            reps = csc.indptr[fix + 1] - csc.indptr[fix]
+            idx = np.repeat(csc.indptr[fix] - np.cumsum(reps) + reps, reps) + np.arange(reps.sum())
+            gains = np.bincount(csc.indices[idx], weights=np.repeat(area[fix], reps), minlength=M.shape[0])
+            ok = np.flatnonzero((gains >= need - 1e-12) & ~chosen) if need > 1e-12 else np.flatnonzero(~chosen)
+            if not len(ok):
+                continue
+            detour = np.linalg.norm(positions[ok] - prev, axis=1) + np.linalg.norm(positions[ok] - nxt, axis=1)
+            k = int(np.argmin(detour))
+            if detour[k] >= np.linalg.norm(positions[j] - prev) + np.linalg.norm(positions[j] - nxt) - 1e-6:
+                continue
+            c = int(ok[k])
+            views[rj] -= 1
+            views[M.indices[M.indptr[c]:M.indptr[c + 1]]] += 1
+            covered = float(area[views >= min_views].sum())
+            chosen[j], chosen[c] = False, True
+            sel[i] = c
+            moved = True
+        if not moved:
             break
     return np.asarray(sel, int)

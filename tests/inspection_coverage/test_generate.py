@@ -156,3 +156,25 @@ def test_unreachable_goal_names_the_surfaces(monkeypatch, tmp_path, box_mapping)
     res = CliRunner().invoke(app, ["build", str(scene), "-o", str(out)])
     assert res.exit_code == 1 and "coverage.goal 1 cannot be reached" in res.output and "short: block:" in res.output
     assert not out.exists()
+
+
+def test_relocation_shortens_the_straight_tour_and_keeps_the_goal(monkeypatch, make_scene):
+    """The tour-aware step never lengthens the straight-line tour through the viewpoints, and the goal holds."""
+    import missionplan.coverage.generate as G
+    from missionplan.planning.tour import lkh_euclidean
+
+    s = make_scene(obstacles=[{"name": "a", "box": {"min": [-2, -1, 0], "max": [2, 1, 5]}},
+                              {"name": "b", "box": {"min": [6, -1, 0], "max": [8, 3, 4]}}])
+
+    def tour(vp):
+        pts = np.vstack([s.depot, vp.positions])
+        ring = lkh_euclidean(pts)
+        return float(np.linalg.norm(np.diff(pts[ring], axis=0), axis=1).sum())
+
+    moved = generate_viewpoints(s)
+    monkeypatch.setattr(G, "relocate", lambda M, sel, *a, **k: sel)
+    still = generate_viewpoints(s)
+    assert len(moved.positions) == len(still.positions)
+    assert tour(moved) <= tour(still) + 1e-6
+    assert moved.coverage.fraction >= 0.99
+    assert measure(s, moved.positions, moved.yaw, moved.pitch).fraction >= 0.99
