@@ -285,3 +285,16 @@ def test_cli_writes_a_kmz_for_each_drone(tmp_path):
         assert r.exit_code == 0, r.stderr
         assert zipfile.ZipFile(out).namelist() == ["wpmz/template.kml", "wpmz/waylines.wpml"]
     assert math.isfinite(out.stat().st_size)
+
+
+def test_sorties_are_written_as_one_kmz_each(tmp_path):
+    text = open("tests/data/scenes/tiny.yaml").read()
+    scene = tmp_path / "short.yaml"
+    scene.write_text(text.replace("vehicle:\n", "vehicle:\n  max_flight_time: 28\n", 1))
+    r = runner.invoke(app, ["build", str(scene), "-o", str(tmp_path / "s.kmz"), "--json"])
+    assert r.exit_code == 0, r.stderr
+    files = sorted(p.name for p in tmp_path.glob("s-*.kmz"))
+    assert len(files) >= 2 and not (tmp_path / "s.kmz").exists()
+    for name in files:
+        files_, _ = read_kmz((tmp_path / name).read_bytes())
+        assert missing_required(files_["wpmz/waylines.wpml"], "waylines") == []
