@@ -149,6 +149,29 @@ def gas_station() -> dict:
     obstacles share the zone label ``forecourt``, the shop and its roof
     ``shop``. The start is in the open, south-west of the canopy.
     """
+    obstacles = _gas_station_obstacles()
+    points = _gas_station_points()
+    return {
+        "missionplan": 1,
+        "name": "gas-station",
+        "origin": {"lat": 45.4642, "lon": 9.1900, "alt": 120.0},
+        "start": [-6.0, -5.0, 0.0],
+        "ground": 0.0,
+        "vehicle": {"max_speed": 1.1, "clearance": 0.6, "acceptance_radius": 0.3, "hold_time": 1.0},
+        "obstacles": obstacles,
+        "inspection_points": points,
+        "planner": {
+            "intermediate_points": 600,
+            "edge_radius": 3.0,
+            "global_intermediate_points": 800,
+            "global_edge_radius": 12.0,
+            "seed": 0,
+        },
+    }
+
+
+def _gas_station_obstacles() -> list[dict]:
+    """Canopy, columns and pumps (zone ``forecourt``), the shop and its gable roof (zone ``shop``)."""
     canopy = [[x, y, z] for z in (5.0, 5.4) for x, y in ((0.0, 0.0), (12.0, 0.0), (12.0, 8.0), (0.0, 8.0))]
     columns = [(0.6, 0.6), (11.0, 0.6), (0.6, 7.0), (11.0, 7.0)]
     obstacles: list[dict] = [{"name": "canopy", "zone": "forecourt", "vertices": canopy}]
@@ -172,6 +195,11 @@ def gas_station() -> dict:
             },
         }
     )
+    return obstacles
+
+
+def _gas_station_points() -> list:
+    """The twenty inspection points of the gas station, some named and with a yaw."""
     points: list = [
         # Under the canopy: its underside, between the pumps.
         [1.8, 2.0, 3.6],
@@ -198,23 +226,7 @@ def gas_station() -> dict:
         [24.0, 9.2, 3.5],
         {"position": [24.0, 3.0, 7.4], "name": "roof-ridge"},
     ]
-    return {
-        "missionplan": 1,
-        "name": "gas-station",
-        "origin": {"lat": 45.4642, "lon": 9.1900, "alt": 120.0},
-        "start": [-6.0, -5.0, 0.0],
-        "ground": 0.0,
-        "vehicle": {"max_speed": 1.1, "clearance": 0.6, "acceptance_radius": 0.3, "hold_time": 1.0},
-        "obstacles": obstacles,
-        "inspection_points": points,
-        "planner": {
-            "intermediate_points": 600,
-            "edge_radius": 3.0,
-            "global_intermediate_points": 800,
-            "global_edge_radius": 12.0,
-            "seed": 0,
-        },
-    }
+    return points
 
 
 def _floats(values) -> list[float]:

@@ -86,22 +86,27 @@ def build(
             certify_mission(m, sc, **({"what": f"sortie {i}"} if sp is not None else {}))
         rows = sortie_rows(sp) if sp is not None else None
         outputs, removed = [], ()
-        if output is not None and sp is not None:
-            files = write_sorties(sp.missions, output, sc, dialect)
-            for row, w in zip(rows, files.written):
-                row["file"] = str(w.path)
-                _warn(w.warnings)
-            outputs, removed = [w.path for w in files.written], files.removed
-        elif output is not None:
-            w = write_mission(mission, output, sc, dialect)
-            _warn(w.warnings)
-            n_items, outputs, removed = w.items, [output], remove_stale_sorties(output, 0)
+        if output is not None:
+            n_items, outputs, removed = _write(sp, mission, output, sc, dialect, rows, n_items)
         if view is not None:
             write_view(view, sc, plan=p, mission=mission)
             outputs.append(view)
         report = plan_report(p, mission, n_items, outputs, sorties=rows, sortie_choice=None if sp is None else sp.choice,
                              meshes=_mesh_rows(sc, missions), removed=removed)
         stdout.print(json_text(report.as_dict(), sort_keys=True) if json_out else report.summary(), markup=False)
+
+
+def _write(sp, mission, output: Path, sc, dialect, rows, n_items: int) -> tuple:
+    """Write the sorties (their files named in ``rows``) or the one mission; (items, files written, files removed)."""
+    if sp is not None:
+        files = write_sorties(sp.missions, output, sc, dialect)
+        for row, w in zip(rows, files.written):
+            row["file"] = str(w.path)
+            _warn(w.warnings)
+        return n_items, [w.path for w in files.written], files.removed
+    w = write_mission(mission, output, sc, dialect)
+    _warn(w.warnings)
+    return w.items, [output], remove_stale_sorties(output, 0)
 
 
 def _scene(path: Path, output: Path | None, seed: int | None, no_refine: bool, no_cache: bool):

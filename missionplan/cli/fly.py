@@ -25,6 +25,7 @@ import typer
 
 from ..atomic import check_output_path
 from ..errors import MissionFileError, MissionPlanError
+from ..simulate import SAFETY_FRACTION, check_clearance, model_params, obstacle_distance
 from .app import app, fail_cleanly, is_tty, json_text, stderr, stdout
 
 __all__ = ["fly"]
@@ -116,8 +117,6 @@ def fly(
     trajectory nearer an obstacle than half the scene's clearance fails
     (exit 1) after writing the requested outputs.
     """
-    from ..simulate import SAFETY_FRACTION, check_clearance, model_params, obstacle_distance
-
     with fail_cleanly():
         is_scene = mission.suffix.lower() in _SCENE_SUFFIXES
         if connect or mavlink:
@@ -138,20 +137,25 @@ def fly(
         dist = obstacle_distance(scn.obstacle_set) if scn is not None and len(scn.obstacles) else None
         result = _run(params, start, wps, speed, dist, show=not json_out and is_tty())
         _write_outputs(result, wps, trajectory, plot, label)
-        if json_out:
-            out = result.summary()
-            out["mission"] = label
-            out["clearance_limit"] = SAFETY_FRACTION * scn.vehicle.clearance if scn is not None else None
-            typer.echo(json_text(out, sort_keys=True))
-        else:
-            stdout.print(_summary_table(result, label, scn))
-            if scn is None:
-                stderr.print("note: no --scene: times only, clearance not measured", markup=False)
+        _print_result(result, label, scn, json_out)
         if not result.finished:
             raise MissionPlanError(f"flight did not finish within {result.total_time:.0f} s simulated "
                                    f"({len(result.reached)} of {result.n_waypoints} waypoints reached)")
         if scn is not None:
             check_clearance(result, scn.vehicle.clearance)
+
+
+def _print_result(result, label: str, scn, json_out: bool) -> None:
+    """The flight's summary: one JSON object, or a table (and a note when there is no scene)."""
+    if json_out:
+        out = result.summary()
+        out["mission"] = label
+        out["clearance_limit"] = SAFETY_FRACTION * scn.vehicle.clearance if scn is not None else None
+        typer.echo(json_text(out, sort_keys=True))
+        return
+    stdout.print(_summary_table(result, label, scn))
+    if scn is None:
+        stderr.print("note: no --scene: times only, clearance not measured", markup=False)
 
 
 def _fly_mavlink(mission: Path, scene: Path | None, is_scene: bool, connect, sitl: bool, speedup: float,

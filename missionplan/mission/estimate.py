@@ -34,6 +34,9 @@ __all__ = [
     "flight_time_parts",
     "rest_to_rest_time",
     "mission_item_count",
+    "items_per_stop",
+    "item_count",
+    "FIXED_ITEMS",
     "polyline_yaw",
     "path_flight_time",
     "path_headings",
@@ -368,11 +371,29 @@ def stretch_time(scene, pts, path_point, yaw=None) -> float:
                                 yaw=yaw)
 
 
+#: Items of every mission besides its waypoints and stop actions: take-off, speed, landing.
+FIXED_ITEMS = 3
+
+
+def items_per_stop(camera=None, gimbal: bool = False) -> int:
+    """Action items at each stop: a gimbal item before it (``gimbal``), a photo after it (``camera.trigger``)."""
+    return int(bool(gimbal)) + int(camera is not None and bool(camera.trigger))
+
+
+def item_count(n_waypoints, n_stops, per_stop: int):
+    """``FIXED_ITEMS + waypoints + per_stop * stops``: numbers or arrays (the sortie searches count many runs at once)."""
+    return FIXED_ITEMS + n_waypoints + per_stop * n_stops
+
+
 def mission_item_count(n_waypoints: int, n_stops: int, camera=None, gimbal: bool = False) -> int:
     """MAVLink items of a mission (layout of `missionplan.export.items.mission_items`).
 
     Take-off, speed, landing, one NAV_WAYPOINT per waypoint, plus a gimbal
     item before (``gimbal``) and a photo after (``camera.trigger``) each stop.
+
+    Examples
+    --------
+    >>> mission_item_count(10, 4)
+    13
     """
-    per_stop = int(bool(gimbal)) + int(camera is not None and bool(camera.trigger))
-    return 3 + int(n_waypoints) + per_stop * int(n_stops)
+    return int(item_count(int(n_waypoints), int(n_stops), items_per_stop(camera, gimbal)))

@@ -220,21 +220,8 @@ def tighten(
         g = np.flatnonzero(movable & (local % 2 == r % 2))
         if not len(g):
             continue
-        A, V, C = flat[g - 1], flat[g], flat[g + 1]
-        ac = C - A
-        t = np.clip(np.einsum("ij,ij->i", V - A, ac) / np.maximum(np.einsum("ij,ij->i", ac, ac), 1e-12), 0, 1)
-        target = A + t[:, None] * ac
-        moved = np.zeros(len(V), bool)
-        newV = V.copy()
-        for s in steps:
-            todo = np.flatnonzero(~moved)
-            if not len(todo):
-                break
-            W = V[todo] + s * (target[todo] - V[todo])
-            both = segments_clearance_ok(obstacles, np.vstack([A[todo], W]), np.vstack([W, C[todo]]), clearance)
-            ok = both[: len(todo)] & both[len(todo) :]
-            newV[todo[ok]] = W[ok]
-            moved[todo[ok]] = True
+        V = flat[g]
+        newV = _pull_taut(flat[g - 1], V, flat[g + 1], obstacles, clearance, steps)
         flat[g] = newV
         # Stop after two rounds in a row (one of each parity) that moved nothing.
         still = still + 1 if float(np.linalg.norm(newV - V, axis=1).sum()) < 1e-4 else 0
@@ -245,6 +232,26 @@ def tighten(
     kept = [_drop_collinear(p, f, obstacles, clearance) for p, f in zip(lines, fixed)]
     out = [p[k] for p, k in zip(lines, kept)]
     return (out, kept) if return_kept else out
+
+
+def _pull_taut(A: np.ndarray, V: np.ndarray, C: np.ndarray, obstacles: ObstacleSet, clearance: float,
+               steps) -> np.ndarray:
+    """Each vertex ``V`` moved toward the nearest point of segment ``A C`` by the largest step whose two segments stay clear."""
+    ac = C - A
+    t = np.clip(np.einsum("ij,ij->i", V - A, ac) / np.maximum(np.einsum("ij,ij->i", ac, ac), 1e-12), 0, 1)
+    target = A + t[:, None] * ac
+    moved = np.zeros(len(V), bool)
+    newV = V.copy()
+    for s in steps:
+        todo = np.flatnonzero(~moved)
+        if not len(todo):
+            break
+        W = V[todo] + s * (target[todo] - V[todo])
+        both = segments_clearance_ok(obstacles, np.vstack([A[todo], W]), np.vstack([W, C[todo]]), clearance)
+        ok = both[: len(todo)] & both[len(todo) :]
+        newV[todo[ok]] = W[ok]
+        moved[todo[ok]] = True
+    return newV
 
 
 def _drop_collinear(p: np.ndarray, fixed: np.ndarray, obstacles: ObstacleSet, clearance: float,

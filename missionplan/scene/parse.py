@@ -99,37 +99,30 @@ def parse_scene(mapping, *, source: str = "<mapping>", mesh_cache: bool = True) 
     if isinstance(version, bool) or not isinstance(version, int) or version != 1:
         raise SceneError("missionplan", "must be 1 (the only scene format version)", version)
     raw_obstacles, raw_points = _sized_lists(top)
-    name = _name(top, source)
-    vehicle = _vehicle(top.get("vehicle"))
-    planner = _planner(top.get("planner"))
-    camera = _camera(top["camera"]) if top.get("camera") is not None else None
-    geofence = _geofence(top["geofence"]) if top.get("geofence") is not None else None
-    origin = _origin(top["origin"]) if top.get("origin") is not None else None
+    kw = _sections(top, source)  # in the order of the format, so the first broken rule is the one reported
     start = P.coordinate(P.require(top, "start", ""), "start")
     ground = P.number(top["ground"], "ground") if top.get("ground") is not None else None
     points, yaw, point_names = _points(raw_points)
     obstacles, mesh_fields = _obstacles(raw_obstacles, source, mesh_cache)
-    coverage = _coverage(top, camera, obstacles, vehicle.clearance, point_names)
-    _check_rules(obstacles, mesh_fields, start, points, ground, vehicle.clearance, geofence)
+    clearance = kw["vehicle"].clearance
+    coverage = _coverage(top, kw["camera"], obstacles, clearance, point_names)
+    _check_rules(obstacles, mesh_fields, start, points, ground, clearance, kw["geofence"])
     for array in (start, points, yaw):
         array.flags.writeable = False
-    return Scene(
-        name=name,
-        origin=origin,
-        start=start,
-        ground=ground,
-        vehicle=vehicle,
-        planner=planner,
-        obstacles=tuple(obstacles),
-        points=points,
-        yaw=yaw,
-        point_names=tuple(point_names),
-        camera=camera,
-        geofence=geofence,
-        source=source,
-        mesh_fields=tuple(mesh_fields),
-        coverage=coverage,
-    )
+    return Scene(start=start, ground=ground, obstacles=tuple(obstacles), points=points, yaw=yaw,
+                 point_names=tuple(point_names), source=source, mesh_fields=tuple(mesh_fields), coverage=coverage, **kw)
+
+
+def _sections(top: dict, source: str) -> dict:
+    """name, vehicle, planner, camera, geofence and origin, read in this order."""
+    return {
+        "name": _name(top, source),
+        "vehicle": _vehicle(top.get("vehicle")),
+        "planner": _planner(top.get("planner")),
+        "camera": _camera(top["camera"]) if top.get("camera") is not None else None,
+        "geofence": _geofence(top["geofence"]) if top.get("geofence") is not None else None,
+        "origin": _origin(top["origin"]) if top.get("origin") is not None else None,
+    }
 
 
 def _sized_lists(top: dict) -> tuple[list, list]:

@@ -49,8 +49,13 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from ..mission.estimate import path_flight_time, time_model
+from ..geometry.polyline import polyline_length
+from ..geometry.polytope import segments_clearance_ok
+from ..geometry.surfaces import compass_heading
+from ..mission.core import point_yaw
+from ..mission.estimate import FIXED_ITEMS, item_count, items_per_stop, path_flight_time, time_model
 from .split import DEPOT, Sortie
 
 __all__ = ["VrpResult", "vrp_sorties", "iteration_budget", "NEIGHBOURS", "FAR_FACTOR", "TIME_LIMIT", "ITERATIONS", "NEAR_LIMIT"]
@@ -115,10 +120,6 @@ class VrpResult:
 
 def _turn_waits(scene, tm, travel) -> np.ndarray:
     """Seconds point b waits for its heading after point a, as if flown straight (the routes are re-estimated)."""
-    from ..mission.core import point_yaw
-
-    from ..geometry.surfaces import compass_heading
-
     def angle(a, b):
         d = np.abs((b - a + 180.0) % 360.0 - 180.0)
         return np.where(np.isfinite(d), d, 0.0)
@@ -154,36 +155,55 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_L
     -------
     VrpResult
     """
-    import pyvrp
-    from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
-
     scene = plan.scene
     v = scene.vehicle
+    max_t = math.inf if v.max_flight_time is None else float(v.max_flight_time)
+    max_n = math.inf if v.max_items is None else int(v.max_items)
     t0 = time.perf_counter()
     known = _known_legs(split)
     L, clear, counts, nverts = _lengths(plan, neighbours, known)
-    k = len(scene.points)
-    speed = float(v.max_speed)
-    rise = float(scene.depot[2] - scene.start[2])
+    per_stop = items_per_stop(scene.camera, scene.camera is not None)
     tm = time_model(v)
-    speed = tm.speed(v)
-    climb = tm.climb(rise, speed)
-    descent = tm.descent(rise, speed)
-    dur = tm.leg(L, speed)
-    dur[1:, 1:] += _turn_waits(scene, tm, dur[1:, 1:])
-    dur[0, 1:] += climb
-    dur[1:, 0] += descent
-    np.fill_diagonal(dur, 0.0)
-    dur_ms = np.rint(dur * _MS).astype(np.int64)
-    per_stop = _per_stop(scene)
-    items = nverts - 1
-    items[:, 1:] += per_stop
-    np.fill_diagonal(items, 0)
-    max_t = math.inf if v.max_flight_time is None else float(v.max_flight_time)
-    max_n = math.inf if v.max_items is None else int(v.max_items)
+    dur_ms, items = _matrices(scene, tm, L, nverts, per_stop)
     t_matrix = time.perf_counter() - t0
 
     t1 = time.perf_counter()
+    routes, n_iter = _solve(scene, tm, split, dur_ms, items, max_t, max_n, seed=seed, time_limit=time_limit,
+                            iterations=iterations)
+    t_solve = time.perf_counter() - t1
+
+    t2 = time.perf_counter()
+    sorties = [_route_sortie(plan, route, clear, known, per_stop) for route in routes]
+    total = float(sum(s.time for s in sorties))
+    feasible = all(s.time <= max_t and s.items <= max_n for s in sorties)
+    timings = {"matrix": t_matrix, "solve": t_solve, "sorties": time.perf_counter() - t2}
+    return VrpResult(sorties, total, feasible, timings, counts, n_iter)
+
+
+def _matrices(scene, tm, L: np.ndarray, nverts: np.ndarray, per_stop: int) -> tuple[np.ndarray, np.ndarray]:
+    """PyVRP's duration matrix (ms: leg, turn waits, climb out of / descent into the depot) and item matrix."""
+    v = scene.vehicle
+    rise = float(scene.depot[2] - scene.start[2])
+    speed = tm.speed(v)
+    dur = tm.leg(L, speed)
+    dur[1:, 1:] += _turn_waits(scene, tm, dur[1:, 1:])
+    dur[0, 1:] += tm.climb(rise, speed)
+    dur[1:, 0] += tm.descent(rise, speed)
+    np.fill_diagonal(dur, 0.0)
+    dur_ms = np.rint(dur * _MS).astype(np.int64)
+    items = nverts - 1
+    items[:, 1:] += per_stop
+    np.fill_diagonal(items, 0)
+    return dur_ms, items
+
+
+def _solve(scene, tm, split, dur_ms, items, max_t: float, max_n: float, *, seed: int, time_limit, iterations):
+    """PyVRP from the split's routes: the routes (point indices) of the best feasible solution, and iterations run."""
+    import pyvrp  # noqa: PLC0415 - PyVRP (a compiled solver), loaded only when a tour needs sorties
+    from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria  # noqa: PLC0415 - as above
+
+    v = scene.vehicle
+    k = len(scene.points)
     X = np.vstack([scene.depot[None], scene.points])
     locations = [pyvrp.Location(x=float(p[0]), y=float(p[1])) for p in X]
     hold_ms = int(round((float(v.hold_time) + tm.stop_overhead) * _MS))
@@ -193,35 +213,21 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_L
     vt = pyvrp.VehicleType(
         num_available=fleet,
         shift_duration=int(round(SHIFT_MARGIN * max_t * _MS)) if math.isfinite(max_t) else np.iinfo(np.int64).max,
-        max_distance=int(max_n - 3) if math.isfinite(max_n) else np.iinfo(np.int64).max,
+        max_distance=int(max_n - FIXED_ITEMS) if math.isfinite(max_n) else np.iinfo(np.int64).max,
         unit_distance_cost=0,
         unit_duration_cost=1,
     )
     data = pyvrp.ProblemData(locations, clients, depots, [vt], [items.astype(np.int64)], [dur_ms])
     # Client i (0-based) is point i, at location 1 + i.
     init = pyvrp.Solution(data, [[int(i) for i in s.order] for s in split])
-    budget = iteration_budget(len(scene.points)) if iterations is None else int(iterations)
+    budget = iteration_budget(k) if iterations is None else int(iterations)
     criteria = [MaxIterations(budget)]
     if time_limit is not None:
         criteria.append(MaxRuntime(float(time_limit)))
-    stop = MultipleCriteria(criteria)
-    res = pyvrp.solve(data, stop, seed=int(seed), display=False, initial_solution=init)
+    res = pyvrp.solve(data, MultipleCriteria(criteria), seed=int(seed), display=False, initial_solution=init)
     best = res.best if res.best.is_feasible() else init
     routes = [[int(a.idx) for a in r.schedule() if a.is_client()] for r in best.routes()]
-    routes = [r for r in routes if r]
-    t_solve = time.perf_counter() - t1
-
-    t2 = time.perf_counter()
-    sorties = [_route_sortie(plan, route, clear, known, per_stop) for route in routes]
-    total = float(sum(s.time for s in sorties))
-    feasible = all(s.time <= max_t and s.items <= max_n for s in sorties)
-    timings = {"matrix": t_matrix, "solve": t_solve, "sorties": time.perf_counter() - t2}
-    return VrpResult(sorties, total, feasible, timings, counts, int(res.num_iterations))
-
-
-def _per_stop(scene) -> int:
-    cam = scene.camera
-    return int(cam is not None) + int(cam is not None and bool(cam.trigger))
+    return [r for r in routes if r], int(res.num_iterations)
 
 
 def _known_legs(split) -> dict:
@@ -241,10 +247,6 @@ def _known_legs(split) -> dict:
 
 def _lengths(plan, neighbours: int, known: dict):
     """Leg lengths (1 + k, 1 + k), index 0 the depot; the clear pairs; counts; vertices per leg."""
-    from scipy.spatial import cKDTree
-
-    from ..geometry.polytope import segments_clearance_ok
-
     scene = plan.scene
     X = np.vstack([scene.depot[None], scene.points])
     m = len(X)
@@ -275,12 +277,12 @@ def _lengths(plan, neighbours: int, known: dict):
     if len(blocked):
         polys = plan.legs.legs([(int(x) - 1, int(y) - 1) for x, y in blocked])
         for (x, y), pl in zip(blocked, polys):
-            L[x, y] = L[y, x] = float(np.linalg.norm(np.diff(pl, axis=0), axis=1).sum())
+            L[x, y] = L[y, x] = polyline_length(pl)
             nverts[x, y] = nverts[y, x] = len(pl)
     clear = {(int(x) - 1, int(y) - 1) for x, y in P[ok]}
     for (x, y), pl in known.items():  # the split's own legs where not straight: the warm start costed as flown
         if (min(x, y), max(x, y)) not in clear:
-            L[x + 1, y + 1] = float(np.linalg.norm(np.diff(pl, axis=0), axis=1).sum())
+            L[x + 1, y + 1] = polyline_length(pl)
             nverts[x + 1, y + 1] = len(pl)
     counts = {"clear": int(ok.sum()), "legs": int((~ok).sum()), "estimated": int(m * (m - 1) // 2 - len(P))}
     return L, clear, counts, nverts
@@ -316,14 +318,15 @@ def _route_sortie(plan, route, clear, known, per_stop) -> Sortie:
     start = np.asarray(scene.start, float)
     poly = np.vstack([start, path, start])
     t = path_flight_time(scene, path, path_point)
+    n_items = int(item_count(len(path) - 1, len(route), per_stop))
     return Sortie(
         order=np.asarray(route, int),
         path=path,
         path_point=path_point,
         time=float(t),
-        length=float(np.linalg.norm(np.diff(poly, axis=0), axis=1).sum()),
-        items=3 + (len(path) - 1) + per_stop * len(route),
-        reason=_reason(scene, t, 3 + (len(path) - 1) + per_stop * len(route)),
+        length=polyline_length(poly),
+        items=n_items,
+        reason=_reason(scene, t, n_items),
     )
 
 

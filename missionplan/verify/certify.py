@@ -4,7 +4,7 @@
 sortie) before it writes anything. The distances come from
 :data:`MEASURES`, independent of the planner's own geometry
 (:mod:`missionplan.geometry.polytope`): python-fcl on the scene's convex
-obstacles (:func:`missionplan.verify.check.leg_clearances`), and the
+obstacles (:func:`missionplan.verify.legs.leg_clearances`), and the
 original triangles of each mesh obstacle, never its convex parts
 (:func:`missionplan.verify.mesh.mesh_measure`). A new kind of obstacle adds
 its own measure to :data:`MEASURES`; certification takes the nearest of all.
@@ -21,6 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import SafetyError
+from .legs import leg_clearances
 
 __all__ = ["CERTIFY_TOLERANCE", "MEASURES", "Measure", "leg_distances", "certify_polyline", "certify_mission"]
 
@@ -35,8 +36,6 @@ Measure = Callable[[np.ndarray, object], tuple[np.ndarray, list]]
 
 def _convex_obstacles(polyline: np.ndarray, scene) -> tuple[np.ndarray, list]:
     """python-fcl distances to the scene's convex obstacles (boxes, hulls, half-space sets)."""
-    from .check import leg_clearances
-
     dist, which = leg_clearances(polyline, scene)
     names = [scene.obstacles[int(j)].name if j >= 0 else None for j in which]
     return dist, names

@@ -42,10 +42,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..geometry.fclshapes import fcl_convex, fcl_segment
 
 from ..errors import MissionFileError
 from ..export.items import item_stops
+from .certify import leg_distances  # every measure build certifies with: convex obstacles, mesh triangles
+from .legs import leg_clearances
 from ..mission.estimate import estimate_flight_time, mission_item_count, polyline_yaw
 
 __all__ = ["CheckRow", "CheckReport", "check_mission", "read_plan_fence", "leg_clearances", "TOLERANCE", "FENCE_STEP"]
@@ -56,7 +57,6 @@ TOLERANCE = 0.01
 #: Metres between fence samples along each leg.
 FENCE_STEP = 0.25
 #: Radius of the capsule standing for a leg in fcl, metres (added back to its distances).
-_CAPSULE_RADIUS = 1e-4
 
 
 @dataclass(frozen=True)
@@ -181,76 +181,12 @@ def _from_flight_plan(fp, scene) -> _Flown:
 # ----------------------------------------------------------------------------
 
 
-def leg_clearances(polyline, scene, *, horizon: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Distance of every leg ``polyline[i] -> polyline[i + 1]`` to the nearest convex obstacle, by python-fcl.
-
-    The convex parts of mesh obstacles are skipped: a mesh is measured on its
-    original triangles (:func:`missionplan.verify.mesh.mesh_measure`).
-
-    Parameters
-    ----------
-    polyline : (n, 3)
-        Metres, local ENU.
-    scene : Scene
-    horizon : float, optional
-        Obstacles whose bounding box is farther than this from a leg's
-        bounding box are skipped (their distance is at least that much);
-        default ``10 * clearance + 10`` metres.
-
-    Returns
-    -------
-    distance : (n - 1,)
-        Metres (0 when the leg touches or enters an obstacle; ``inf`` when no
-        obstacle is within ``horizon``).
-    obstacle : (n - 1,) int
-        Index of the nearest obstacle, -1 when none within ``horizon``.
-    """
-    import fcl
-
-    p = np.asarray(polyline, float).reshape(-1, 3)
-    m = max(len(p) - 1, 0)
-    dist = np.full(m, np.inf)
-    which = np.full(m, -1)
-    obs = scene.obstacles
-    if not obs or not m:
-        return dist, which
-    if horizon is None:
-        horizon = 10.0 * float(scene.vehicle.clearance) + 10.0
-    lo_o = np.array([o.polytope.lower for o in obs])
-    hi_o = np.array([o.polytope.upper for o in obs])
-    a, b = p[:-1], p[1:]
-    lo_s, hi_s = np.minimum(a, b), np.maximum(a, b)
-    gap = np.maximum(lo_o[None] - hi_s[:, None], 0) + np.maximum(lo_s[:, None] - hi_o[None], 0)
-    box_d = np.linalg.norm(gap, axis=2)  # (m, o) lower bounds
-    convex = {}
-    req = fcl.DistanceRequest()
-    box_d[:, [j for j, o in enumerate(obs) if o.mesh is not None]] = np.inf  # meshes: on their triangles
-    for i in range(m):
-        cand = np.flatnonzero(box_d[i] <= horizon)
-        if not len(cand):
-            continue
-        seg = fcl_segment(a[i], b[i], _CAPSULE_RADIUS)
-        for j in cand[np.argsort(box_d[i, cand], kind="stable")]:
-            if box_d[i, j] >= dist[i]:
-                break
-            if j not in convex:
-                convex[j] = fcl_convex(obs[j].polytope)
-            res = fcl.DistanceResult()
-            d = fcl.distance(seg, convex[j], req, res)
-            d = 0.0 if d < 0 else d + _CAPSULE_RADIUS
-            if d < dist[i]:
-                dist[i], which[i] = d, j
-    return dist, which
-
-
 def _fmt(x) -> str:
     return "(" + ", ".join(f"{float(v):.2f}" for v in x) + ")"
 
 
 def _clearance_row(f: _Flown, scene, tol: float) -> tuple[CheckRow, float]:
     c = float(scene.vehicle.clearance)
-    from .certify import leg_distances  # every measure build certifies with: convex obstacles, mesh triangles
-
     dist, names = leg_distances(f.polyline, scene)
     if not scene.obstacles:
         return CheckRow("clearance", True, "the scene has no obstacles"), math.inf
@@ -428,29 +364,36 @@ def check_mission(mission, scene, *, fence: dict | None = None, tolerance: float
     rows.append(_fence_row(f, scene, fence, fence is not None, tolerance))
     rows.append(_altitude_row(f, scene, tolerance))
 
-    max_items = scene.vehicle.max_items
-    if max_items is None:
-        rows.append(CheckRow("items", True, f"{f.items} items (the scene sets no vehicle.max_items)"))
-    else:
-        rows.append(CheckRow("items", f.items <= max_items, f"{f.items} items, limit vehicle.max_items {max_items}"))
-
+    rows.append(_items_row(f, scene))
     t = estimate_flight_time(f.polyline, f.stops, scene.vehicle, hold=f.hold,
                              takeoff=f.has_takeoff, landing=f.land is not None, yaw=f.yaw)
-    limit = scene.vehicle.max_flight_time
-    if limit is None:
-        rows.append(CheckRow("flight time", True, f"about {t:.0f} s (the scene sets no vehicle.max_flight_time)"))
-    else:
-        rows.append(CheckRow("flight time", t <= limit, f"about {t:.0f} s, limit vehicle.max_flight_time {limit:g} s"))
-
-    if f.land is None:
-        rows.append(CheckRow("landing", False, "no NAV_LAND item"))
-    else:
-        off = float(np.linalg.norm((f.land - f.start)[:2]))
-        rows.append(CheckRow("landing", off <= 0.5, f"lands {off:.2f} m from start" if off > 0.01 else "lands at start"))
+    rows.append(_time_row(t, scene))
+    rows.append(_landing_row(f))
     rows.append(CheckRow("no RTL", not f.rtl,
                          "uses NAV_RETURN_TO_LAUNCH (its straight return ignores obstacles)" if f.rtl
                          else "no return-to-launch item"))
     return CheckReport(rows=tuple(rows), legs=len(f.polyline) - 1, min_clearance=low, flight_time=t, items=f.items)
+
+
+def _items_row(f: _Flown, scene) -> CheckRow:
+    max_items = scene.vehicle.max_items
+    if max_items is None:
+        return CheckRow("items", True, f"{f.items} items (the scene sets no vehicle.max_items)")
+    return CheckRow("items", f.items <= max_items, f"{f.items} items, limit vehicle.max_items {max_items}")
+
+
+def _time_row(t: float, scene) -> CheckRow:
+    limit = scene.vehicle.max_flight_time
+    if limit is None:
+        return CheckRow("flight time", True, f"about {t:.0f} s (the scene sets no vehicle.max_flight_time)")
+    return CheckRow("flight time", t <= limit, f"about {t:.0f} s, limit vehicle.max_flight_time {limit:g} s")
+
+
+def _landing_row(f: _Flown) -> CheckRow:
+    if f.land is None:
+        return CheckRow("landing", False, "no NAV_LAND item")
+    off = float(np.linalg.norm((f.land - f.start)[:2]))
+    return CheckRow("landing", off <= 0.5, f"lands {off:.2f} m from start" if off > 0.01 else "lands at start")
 
 
 def _altitude_row(f: _Flown, scene, tol: float) -> CheckRow:

@@ -1,4 +1,9 @@
-"""Independent checks for tests, simulators and benchmarks.
+"""The independent fcl leg checks: for ``check``, the build's certificate, tests, simulators and benchmarks.
+
+:func:`leg_clearances` gives each leg's nearest convex obstacle (``missionplan
+check`` and :mod:`missionplan.verify.certify` use it); :func:`fcl_leg_distances`
+every leg against every polytope; both measure with the one capsule of
+:data:`CAPSULE_RADIUS`.
 
 :func:`assert_mission_clear` measures every leg a :class:`~missionplan.mission.Mission`
 flies (start, take-off climb, waypoints, landing) against every obstacle with
@@ -8,14 +13,22 @@ exact distances in :mod:`missionplan.geometry.polytope`. Distances in metres, lo
 
 from __future__ import annotations
 
+import fcl
 import numpy as np
 
 from ..geometry.fclshapes import fcl_convex, fcl_segment
 
-__all__ = ["fcl_convex", "fcl_leg_distances", "assert_mission_clear", "assert_visits_once"]
+__all__ = ["fcl_convex", "fcl_leg_distances", "leg_clearances", "assert_mission_clear", "assert_visits_once",
+           "CAPSULE_RADIUS"]
 
 #: Radius of the thin capsule standing for a leg, metres (added back to fcl's distance).
 CAPSULE_RADIUS = 1e-5
+
+
+def _distance(leg, convex, req) -> float:
+    """fcl's distance between a leg's capsule and a convex obstacle, the radius added back; 0 on contact."""
+    d = fcl.distance(leg, convex, req, fcl.DistanceResult())
+    return 0.0 if d < 0 else d + CAPSULE_RADIUS
 
 
 def fcl_leg_distances(polyline, polytopes) -> np.ndarray:
@@ -23,8 +36,6 @@ def fcl_leg_distances(polyline, polytopes) -> np.ndarray:
 
     0 where a leg touches or enters a polytope.
     """
-    import fcl
-
     p = np.asarray(polyline, float).reshape(-1, 3)
     objs = [fcl_convex(q) for q in polytopes]
     out = np.zeros((max(len(p) - 1, 0), len(objs)))
@@ -32,9 +43,66 @@ def fcl_leg_distances(polyline, polytopes) -> np.ndarray:
     for i in range(len(out)):
         leg = fcl_segment(p[i], p[i + 1], CAPSULE_RADIUS)
         for j, ob in enumerate(objs):
-            d = fcl.distance(leg, ob, req, fcl.DistanceResult())
-            out[i, j] = 0.0 if d < 0 else d + CAPSULE_RADIUS
+            out[i, j] = _distance(leg, ob, req)
     return out
+
+
+def leg_clearances(polyline, scene, *, horizon: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Distance of every leg ``polyline[i] -> polyline[i + 1]`` to the nearest convex obstacle, by python-fcl.
+
+    The convex parts of mesh obstacles are skipped: a mesh is measured on its
+    original triangles (:func:`missionplan.verify.mesh.mesh_measure`).
+
+    Parameters
+    ----------
+    polyline : (n, 3)
+        Metres, local ENU.
+    scene : Scene
+    horizon : float, optional
+        Obstacles whose bounding box is farther than this from a leg's
+        bounding box are skipped (their distance is at least that much);
+        default ``10 * clearance + 10`` metres.
+
+    Returns
+    -------
+    distance : (n - 1,)
+        Metres (0 when the leg touches or enters an obstacle; ``inf`` when no
+        obstacle is within ``horizon``).
+    obstacle : (n - 1,) int
+        Index of the nearest obstacle, -1 when none within ``horizon``.
+    """
+    p = np.asarray(polyline, float).reshape(-1, 3)
+    m = max(len(p) - 1, 0)
+    dist = np.full(m, np.inf)
+    which = np.full(m, -1)
+    obs = scene.obstacles
+    if not obs or not m:
+        return dist, which
+    if horizon is None:
+        horizon = 10.0 * float(scene.vehicle.clearance) + 10.0
+    lo_o = np.array([o.polytope.lower for o in obs])
+    hi_o = np.array([o.polytope.upper for o in obs])
+    a, b = p[:-1], p[1:]
+    lo_s, hi_s = np.minimum(a, b), np.maximum(a, b)
+    gap = np.maximum(lo_o[None] - hi_s[:, None], 0) + np.maximum(lo_s[:, None] - hi_o[None], 0)
+    box_d = np.linalg.norm(gap, axis=2)  # (m, o) lower bounds
+    convex = {}
+    req = fcl.DistanceRequest()
+    box_d[:, [j for j, o in enumerate(obs) if o.mesh is not None]] = np.inf  # meshes: on their triangles
+    for i in range(m):
+        cand = np.flatnonzero(box_d[i] <= horizon)
+        if not len(cand):
+            continue
+        seg = fcl_segment(a[i], b[i], CAPSULE_RADIUS)
+        for j in cand[np.argsort(box_d[i, cand], kind="stable")]:
+            if box_d[i, j] >= dist[i]:
+                break
+            if j not in convex:
+                convex[j] = fcl_convex(obs[j].polytope)
+            d = _distance(seg, convex[j], req)
+            if d < dist[i]:
+                dist[i], which[i] = d, j
+    return dist, which
 
 
 def assert_mission_clear(mission, scene, tol: float = 1e-6) -> float:

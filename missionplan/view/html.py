@@ -172,48 +172,10 @@ def figure(scene, plan=None, mission=None, *, data: ViewData | None = None, part
     -------
     plotly.graph_objects.Figure
     """
-    import plotly.graph_objects as go
+    import plotly.graph_objects as go  # noqa: PLC0415 - plotly, loaded for an HTML view only
 
     d = data if data is not None else view_data(scene, plan, mission, parts=parts)
-    traces: list = []
-    grouped = len(d.meshes) > LEGEND_ZONES  # one legend entry for all zones: the legend stays short
-    for n, m in enumerate(d.meshes):
-        if grouped:
-            name = f"obstacles ({len(d.meshes)} zones, {sum(len(x.names) for x in d.meshes)} obstacles)"
-        elif m.label in ("obstacles", "other obstacles"):
-            name = f"{m.label} ({len(m.names)})"
-        else:
-            name = f"zone {m.label} ({len(m.names)} obstacles)"
-        traces.append(go.Mesh3d(
-            **_xyz(m.vertices),
-            i=m.triangles[:, 0].astype(np.int32), j=m.triangles[:, 1].astype(np.int32),
-            k=m.triangles[:, 2].astype(np.int32),
-            name=name, legendgroup="obstacles" if grouped else None, showlegend=not grouped or n == 0,
-            color=_ZONE_COLOURS[n % len(_ZONE_COLOURS)], opacity=1.0, flatshading=True,
-            lighting={"ambient": 0.55, "diffuse": 0.7, "specular": 0.05}, lightposition={"x": 3e4, "y": 6e4, "z": 1e5},
-            hovertemplate=f"zone {m.label}<extra></extra>",
-        ))
-    for m in d.parts:  # a mesh's convex parts, translucent over its triangles
-        traces.append(go.Mesh3d(
-            **_xyz(m.vertices), i=m.triangles[:, 0].astype(np.int32), j=m.triangles[:, 1].astype(np.int32),
-            k=m.triangles[:, 2].astype(np.int32), name=f"{m.label} ({len(m.names)} convex)", color=PARTS_COLOUR,
-            opacity=0.35, flatshading=True, hovertemplate=f"{m.label}<extra></extra>",
-        ))
-    if d.regions:
-        a = [box_edges(lo, hi) for _, lo, hi in d.regions]
-        traces.append(go.Scatter3d(
-            **_xyz(segments_with_gaps(np.vstack([p for p, _ in a]), np.vstack([q for _, q in a]))),
-            mode="lines", name=f"zone regions ({len(d.regions)})", line={"width": 2, "color": "#9467bd", "dash": "dash"},
-            hoverinfo="skip", visible="legendonly",
-        ))
-    for n, r in enumerate(d.roadmaps):
-        shown = f"{len(r.edges)} of {r.total_edges} edges" if r.decimated else f"{r.total_edges} edges"
-        traces.append(go.Scatter3d(
-            **_xyz(segments_with_gaps(r.nodes[r.edges[:, 0]], r.nodes[r.edges[:, 1]]) if len(r.edges) else np.zeros((0, 3))),
-            mode="lines", name=f"roadmap {r.label} ({shown})",
-            line={"width": 1, "color": _ROADMAP_COLOURS[n % len(_ROADMAP_COLOURS)]},
-            opacity=0.5, hoverinfo="skip", visible="legendonly",
-        ))
+    traces = _mesh_traces(go, d) + _region_roadmap_traces(go, d)
     traces += _tour_traces(go, d)
     traces += _yaw_traces(go, d)
     if len(d.points):
@@ -240,6 +202,56 @@ def figure(scene, plan=None, mission=None, *, data: ViewData | None = None, part
         paper_bgcolor="#ffffff",
     )
     return fig
+
+
+def _mesh_traces(go, d: ViewData) -> list:
+    """One Mesh3d per zone's obstacles (one legend entry for all when there are many zones)."""
+    traces: list = []
+    grouped = len(d.meshes) > LEGEND_ZONES  # one legend entry for all zones: the legend stays short
+    for n, m in enumerate(d.meshes):
+        if grouped:
+            name = f"obstacles ({len(d.meshes)} zones, {sum(len(x.names) for x in d.meshes)} obstacles)"
+        elif m.label in ("obstacles", "other obstacles"):
+            name = f"{m.label} ({len(m.names)})"
+        else:
+            name = f"zone {m.label} ({len(m.names)} obstacles)"
+        traces.append(go.Mesh3d(
+            **_xyz(m.vertices),
+            i=m.triangles[:, 0].astype(np.int32), j=m.triangles[:, 1].astype(np.int32),
+            k=m.triangles[:, 2].astype(np.int32),
+            name=name, legendgroup="obstacles" if grouped else None, showlegend=not grouped or n == 0,
+            color=_ZONE_COLOURS[n % len(_ZONE_COLOURS)], opacity=1.0, flatshading=True,
+            lighting={"ambient": 0.55, "diffuse": 0.7, "specular": 0.05}, lightposition={"x": 3e4, "y": 6e4, "z": 1e5},
+            hovertemplate=f"zone {m.label}<extra></extra>",
+        ))
+    for m in d.parts:  # a mesh's convex parts, translucent over its triangles
+        traces.append(go.Mesh3d(
+            **_xyz(m.vertices), i=m.triangles[:, 0].astype(np.int32), j=m.triangles[:, 1].astype(np.int32),
+            k=m.triangles[:, 2].astype(np.int32), name=f"{m.label} ({len(m.names)} convex)", color=PARTS_COLOUR,
+            opacity=0.35, flatshading=True, hovertemplate=f"{m.label}<extra></extra>",
+        ))
+    return traces
+
+
+def _region_roadmap_traces(go, d: ViewData) -> list:
+    """Zone regions and roadmaps, hidden until picked in the legend."""
+    traces: list = []
+    if d.regions:
+        a = [box_edges(lo, hi) for _, lo, hi in d.regions]
+        traces.append(go.Scatter3d(
+            **_xyz(segments_with_gaps(np.vstack([p for p, _ in a]), np.vstack([q for _, q in a]))),
+            mode="lines", name=f"zone regions ({len(d.regions)})", line={"width": 2, "color": "#9467bd", "dash": "dash"},
+            hoverinfo="skip", visible="legendonly",
+        ))
+    for n, r in enumerate(d.roadmaps):
+        shown = f"{len(r.edges)} of {r.total_edges} edges" if r.decimated else f"{r.total_edges} edges"
+        traces.append(go.Scatter3d(
+            **_xyz(segments_with_gaps(r.nodes[r.edges[:, 0]], r.nodes[r.edges[:, 1]]) if len(r.edges) else np.zeros((0, 3))),
+            mode="lines", name=f"roadmap {r.label} ({shown})",
+            line={"width": 1, "color": _ROADMAP_COLOURS[n % len(_ROADMAP_COLOURS)]},
+            opacity=0.5, hoverinfo="skip", visible="legendonly",
+        ))
+    return traces
 
 
 def html_page(scene, plan=None, mission=None, *, width: int | None = None, height: int | None = None,

@@ -46,9 +46,9 @@ def png_bytes(scene, plan=None, mission=None, *, width: int | None = None, heigh
         A PNG of exactly ``width`` x ``height`` pixels (no metadata that
         varies between runs).
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: PLC0415 - matplotlib, loaded for a PNG only
+    from matplotlib.figure import Figure  # noqa: PLC0415 - as above
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: PLC0415 - as above
 
     w, h = _size(width, height)
     d = data if data is not None else view_data(scene, plan, mission, parts=parts)
@@ -71,20 +71,37 @@ def png_bytes(scene, plan=None, mission=None, *, width: int | None = None, heigh
         if len(known) and len(known) <= 500:
             v = yaw_vectors(d.yaw[known]) * d.arrow
             ax.quiver(*d.points[known].T, *v.T, color="#d62728", linewidth=0.8, arrow_length_ratio=0.35, zorder=3)
-    if d.tour is not None and len(d.tour) >= 2:
-        t = d.tour
-        ax.plot(*t[:-1].T, color="#1f4fd1", linewidth=1.2, label="tour", zorder=4)
-        ax.plot(*t[-2:].T, color="#1f4fd1", linewidth=1.2, linestyle=":", zorder=4)
-        seg = np.diff(t, axis=0)
-        length = np.linalg.norm(seg, axis=1)
-        moving = np.flatnonzero(length > 1e-6)
-        if len(moving):
-            pick = moving[max(1, len(moving) // 12) // 2 :: max(1, len(moving) // 12)]
-            a = 0.03 * d.size
-            v = seg[pick] / length[pick, None] * a
-            ax.quiver(*(t[pick] + 0.5 * seg[pick]).T, *v.T, color="#1f4fd1", linewidth=1.2,
-                      arrow_length_ratio=0.6, zorder=5)
+    _draw_tour(ax, d)
     ax.scatter(*d.start[:, None], s=40, c="#000000", depthshade=False, label="start", zorder=6)
+    _set_axes(ax, d)
+    ax.set_title(d.title)
+    ax.legend(loc="upper left", fontsize="small")
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    return buf.getvalue()
+
+
+def _draw_tour(ax, d: ViewData) -> None:
+    """The tour (the return leg dotted) with a dozen direction arrows along it."""
+    if d.tour is None or len(d.tour) < 2:
+        return
+    t = d.tour
+    ax.plot(*t[:-1].T, color="#1f4fd1", linewidth=1.2, label="tour", zorder=4)
+    ax.plot(*t[-2:].T, color="#1f4fd1", linewidth=1.2, linestyle=":", zorder=4)
+    seg = np.diff(t, axis=0)
+    length = np.linalg.norm(seg, axis=1)
+    moving = np.flatnonzero(length > 1e-6)
+    if len(moving):
+        pick = moving[max(1, len(moving) // 12) // 2 :: max(1, len(moving) // 12)]
+        a = 0.03 * d.size
+        v = seg[pick] / length[pick, None] * a
+        ax.quiver(*(t[pick] + 0.5 * seg[pick]).T, *v.T, color="#1f4fd1", linewidth=1.2,
+                  arrow_length_ratio=0.6, zorder=5)
+
+
+def _set_axes(ax, d: ViewData) -> None:
+    """Limits with equal scale, labels in metres, the paper's viewing angle."""
     lo, hi = _bounds(d)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
@@ -94,12 +111,6 @@ def png_bytes(scene, plan=None, mission=None, *, width: int | None = None, heigh
     ax.set_ylabel("north (m)")
     ax.set_zlabel("up (m)")
     ax.view_init(elev=25, azim=-60)
-    ax.set_title(d.title)
-    ax.legend(loc="upper left", fontsize="small")
-    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    return buf.getvalue()
 
 
 def _size(width: int | None, height: int | None) -> tuple[int, int]:
