@@ -33,11 +33,14 @@ def test_build_writes_plan_and_waypoints_and_prints_report(tmp_path):
     assert (tmp_path / "t.waypoints").read_text().startswith("QGC WPL 110")
 
 
-@pytest.mark.parametrize("extra", [[], ["--flat"], ["--no-refine"], ["--seed", "5"]])
-def test_json_report_has_the_keys(tmp_path, extra):
+@pytest.mark.parametrize("extra, method, seed", [([], "hierarchical", 0), (["--flat"], "flat", 0),
+                                                (["--no-refine"], "hierarchical", 0), (["--seed", "5"], "hierarchical", 5)])
+def test_json_report_has_the_keys(tmp_path, extra, method, seed):
+    """Each flag reaches the planner: the report names the method and the seed it ran with."""
     r = _build(TINY, "--json", *extra)
     assert r.exit_code == 0, r.output + r.stderr
     rep = json.loads(r.stdout)
+    assert (rep["method"], rep["seed"]) == (method, seed)
     for key in ("tour_length", "lower_bound", "euclidean_tour", "bound_method", "zones", "timings"):
         assert key in rep
     assert rep["tour_length"] >= rep["lower_bound"] > 0

@@ -114,7 +114,11 @@ def test_build_writes_sortie_files_mavsdk_imports_and_check_passes(tmp_path, bat
     assert not sortie_paths(out, n + 1)[-1].exists()
     assert sum(row["points"] for row in rep["sorties"]) == len(raw["inspection_points"])
     c = rep["sortie_choice"]
-    assert c["method"] in ("split", "vrp") and c["split_total_time"] > 0 and c["vrp_total_time"] > 0
+    assert c["split_total_time"] > 0 and c["vrp_total_time"] > 0
+    # The winner is the better of the two (totals rounded to 0.1 s in the report, so ties may go either way).
+    better = "vrp" if c["vrp_feasible"] and c["vrp_total_time"] < c["split_total_time"] else "split"
+    if c["vrp_total_time"] != c["split_total_time"]:
+        assert c["method"] == better, c
     assert "max_flight_time" in c["reason"]
     for row, f in zip(rep["sorties"], files):
         items = mavsdk_import_plan(f)

@@ -83,7 +83,10 @@ def test_items_match_ours(export, any_mission, tmp_path):
     for k, (g, w) in enumerate(zip(got, want)):
         assert g[:2] == w[:2], f"item {k}: command/frame {g[:2]} != {w[:2]}"
         for a, b in zip(g[2:6], w[2:6]):
-            assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, rel=1e-6, abs=1e-6), f"item {k}"
+            if math.isnan(b):  # a NaN param (no yaw preference) must stay NaN
+                assert math.isnan(a), f"item {k}: {a} for NaN"
+            else:
+                assert a == pytest.approx(b, rel=1e-6, abs=1e-6), f"item {k}"
         tol_xy = 1e-7 if w[1] in POSITIONAL else 0.0
         assert abs(g[6] - w[6]) <= tol_xy and abs(g[7] - w[7]) <= tol_xy, f"item {k}: x/y"
         assert abs(g[8] - w[8]) <= 1e-3, f"item {k}: z"
