@@ -72,7 +72,8 @@ def parse_endpoint(url: str) -> Endpoint:
     if not sep or scheme not in ("udpout", "udpin"):
         raise ValueError(f"{url!r}: expected udpout://HOST:PORT or udpin://HOST:PORT")
     host, sep, port = rest.rpartition(":")
-    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+    lowest = 0 if scheme == "udpin" else 1  # udpin on port 0: the system picks a free port (see Link.port)
+    if not sep or not host or not port.isdigit() or not lowest <= int(port) < 65536:
         raise ValueError(f"{url!r}: expected udpout://HOST:PORT or udpin://HOST:PORT with a port 1-65535")
     return Endpoint(scheme[3:], host, int(port))
 
@@ -93,6 +94,11 @@ class Link:
         self.sock.setblocking(False)
         self.parser = mavlink.MAVLink(None, srcSystem=255, srcComponent=0)
         self.parser.robust_parsing = True
+
+    @property
+    def port(self) -> int:
+        """The local port the socket is bound to (the one picked for ``udpin://HOST:0``)."""
+        return int(self.sock.getsockname()[1])
 
     def send(self, data: bytes) -> None:
         if self.remote is None:

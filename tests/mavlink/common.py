@@ -41,6 +41,11 @@ def write_small_plan(folder: Path, name: str = "small.plan") -> Path:
 
 
 def free_port() -> int:
+    """A port that was free a moment ago (bind, read, release): another process may take it before it is used.
+
+    Prefer `listening_vehicle`, which has the vehicle bind port 0 itself and
+    report the port it got; this remains for the subprocess and proxy tests.
+    """
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
@@ -99,6 +104,16 @@ def start_vehicle_thread(**kw):
     th.start()
     vehicle._thread = th
     return vehicle, stop
+
+
+def listening_vehicle(**kw):
+    """An in-process vehicle listening on a port it bound itself (``udpin://127.0.0.1:0``): no port race.
+
+    Returns (vehicle, stop_event, url): the client connects with ``url``
+    (``udpout://127.0.0.1:PORT``); the vehicle answers whoever talks to it.
+    """
+    v, stop = start_vehicle_thread(outs=["udpin://127.0.0.1:0"], **kw)
+    return v, stop, f"udpout://127.0.0.1:{v.links[0].port}"
 
 
 class LossyProxy:

@@ -10,7 +10,7 @@ import pytest
 
 from missionplan.errors import LinkError
 from missionplan.mavlink.client import VehicleLink, compare_items, fly_mission, upload_mission
-from tests.mavlink.common import HOME, free_port, start_vehicle_thread, wait_until, write_small_plan
+from tests.mavlink.common import HOME, free_port, listening_vehicle, wait_until, write_small_plan
 
 pytestmark = pytest.mark.timeout(90)
 
@@ -18,9 +18,8 @@ pytestmark = pytest.mark.timeout(90)
 @pytest.fixture
 def vehicle_link(tmp_path, request):
     yaw_mode = getattr(request, "param", 0)
-    port = free_port()
-    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{port}"], speedup=20, yaw_mode=yaw_mode)
-    link = VehicleLink(f"udpin://127.0.0.1:{port}", timeout=8)
+    v, stop, url = listening_vehicle(speedup=20, yaw_mode=yaw_mode)
+    link = VehicleLink(url, timeout=8)
     link.open()
     yield v, link, write_small_plan(tmp_path)
     link.close()
@@ -120,10 +119,9 @@ def test_flying_into_an_obstacle_is_a_crash(tmp_path):
         "obstacles": [{"name": "wall", "box": {"min": [-2.0, 3.0, 0.0], "max": [2.0, 5.0, 10.0]}}],
         "inspection_points": [[6.0, 8.0, 5.0]],
     })
-    port = free_port()
-    v, stop = start_vehicle_thread(home=None, scene=scene, outs=[f"udpout://127.0.0.1:{port}"], speedup=20)
+    v, stop, url = listening_vehicle(home=None, scene=scene, speedup=20)
     try:
-        with VehicleLink(f"udpin://127.0.0.1:{port}", timeout=8) as link:
+        with VehicleLink(url, timeout=8) as link:
             items, home = link.import_plan(write_small_plan(tmp_path))
             upload_mission(link, items)
             rep = link.fly(len(items), home=home, timeout=60)

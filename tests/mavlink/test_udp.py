@@ -30,3 +30,16 @@ def test_receive_returns_on_a_persistent_socket_error():
         assert link.sock.calls == 1
     finally:
         real.close()
+
+
+def test_udpin_port_0_binds_a_free_port_and_reports_it():
+    """udpin://HOST:0 lets the system pick the port (Link.port says which); udpout needs a real port."""
+    import pytest
+
+    link = Link(parse_endpoint("udpin://127.0.0.1:0"), "127.0.0.1")
+    try:
+        assert 0 < link.port < 65536
+    finally:
+        link.close()
+    with pytest.raises(ValueError, match="port 1-65535"):
+        parse_endpoint("udpout://127.0.0.1:0")
