@@ -14,7 +14,7 @@ each, 1000 samples per zone, about 33 global samples per pylon): 120
 planner's own peak plus the largest worker's (an upper bound on what was
 resident at once); the CPU seconds are the planner's and its workers'
 together. It prints the growth exponents of time and memory between the
-two smallest grids and writes ``benchmarks/results/grid.csv``.
+grids in turn and writes ``benchmarks/results/grid-<pylons>.csv``.
 
 Usage::
 
@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -114,7 +115,10 @@ def run_grids(pylons, workers: int, out: Path) -> list:
     for n in pylons:
         c, r = GRIDS[n]
         res = subprocess.run([sys.executable, "-c", _GRID_CHILD, str(c), str(r), str(workers)], capture_output=True,
-                             text=True, check=True)
+                             text=True, check=False)
+        if res.returncode != 0:
+            print(f"{n} pylons: exit {res.returncode}: {(res.stderr.strip().splitlines() or [''])[-1]}", flush=True)
+            continue
         row = json.loads(res.stdout.strip().splitlines()[-1])
         row.update(pylons=n, points=30 * n, workers=workers)
         rows.append(row)
@@ -142,9 +146,10 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="processes for the zones (--grid)")
     args = ap.parse_args(argv)
     if args.grid:
-        run_grids(args.grid, args.workers, RESULTS / "grid.csv")
+        out = RESULTS / f"grid-{'-'.join(map(str, args.grid))}.csv"
+        run_grids(args.grid, args.workers, out)
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-        print(f"commit {commit or 'unknown'}; wrote {RESULTS / 'grid.csv'}")
+        print(f"commit {commit or 'unknown'}; load average {os.getloadavg()[0]:.1f}; wrote {out}")
         return 0
     rows = []
     head = "  ".join(f"{f:>13}" for f in FIELDS)

@@ -96,7 +96,7 @@ def test_count_limits_are_refused_before_any_work():
         parse_scene(_minimal(planner={"intermediate_points": limit + 1}))
     assert parse_scene(_minimal(planner={"intermediate_points": limit})).planner.intermediate_points == limit
     too_many = [[-1.0, 1.0, 1.5]] * (LIMITS["inspection_points"] + 1)
-    with pytest.raises(SceneError, match="inspection_points: has 50001 entries"):
+    with pytest.raises(SceneError, match=f"inspection_points: has {LIMITS['inspection_points'] + 1} entries"):
         parse_scene(_minimal(inspection_points=too_many))
 
 

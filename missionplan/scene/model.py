@@ -21,7 +21,7 @@ LIMITS = {
     "intermediate_points": 200_000,
     "global_intermediate_points": 200_000,
     "obstacles": 20_000,
-    "inspection_points": 50_000,
+    "inspection_points": 200_000,  # issue 12: fields of thousands of pylons (57,600 points planned in the benchmark)
     "vertices": 10_000,
     "halfspaces": 10_000,
 }
