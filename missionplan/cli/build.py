@@ -73,12 +73,14 @@ def build(
         if view is not None:
             view_format(view)
         sc = _scene(scene, output, seed, no_refine, no_cache)
+        if autopilot is not None and autopilot != sc.vehicle.autopilot:  # the flag wins: sorties count its items
+            sc = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, autopilot=autopilot))
         with build_progress(stderr, stderr.is_terminal and not quiet) as (observer, progress):
             p = plan(sc, method="flat" if flat else "hierarchical", observer=observer, progress=progress,
                      workers=workers, scheduler=scheduler)
         sc = p.scene  # with the generated viewpoints, when the scene asks for coverage
         mission = from_plan(p)
-        dialect = Dialect(autopilot or sc.vehicle.autopilot, dji_drone.upper())
+        dialect = Dialect(sc.vehicle.autopilot, dji_drone.upper())
         n_items = len(dialect_items(mission, dialect.autopilot)) if mission.origin is not None else 0
         sp = plan_sorties(p, sc)
         missions = list(sp.missions) if sp is not None else [mission]

@@ -375,9 +375,16 @@ def stretch_time(scene, pts, path_point, yaw=None) -> float:
 FIXED_ITEMS = 3
 
 
-def items_per_stop(camera=None, gimbal: bool = False) -> int:
-    """Action items at each stop: a gimbal item before it (``gimbal``), a photo after it (``camera.trigger``)."""
-    return int(bool(gimbal)) + int(camera is not None and bool(camera.trigger))
+def items_per_stop(camera=None, gimbal: bool = False, autopilot: str = "px4") -> int:
+    """Action items at each stop: a gimbal item before it (``gimbal``), a photo after it (``camera.trigger``).
+
+    ``autopilot="ardupilot"`` (`missionplan.export.ardupilot`): a CONDITION_YAW
+    more, and the photo is two items (CONDITION_DISTANCE, DO_DIGICAM_CONTROL).
+    """
+    trigger = camera is not None and bool(camera.trigger)
+    if autopilot == "ardupilot":
+        return 1 + int(bool(gimbal)) + 2 * int(trigger)
+    return int(bool(gimbal)) + int(trigger)
 
 
 def item_count(n_waypoints, n_stops, per_stop: int):
@@ -385,7 +392,8 @@ def item_count(n_waypoints, n_stops, per_stop: int):
     return FIXED_ITEMS + n_waypoints + per_stop * n_stops
 
 
-def mission_item_count(n_waypoints: int, n_stops: int, camera=None, gimbal: bool = False) -> int:
+def mission_item_count(n_waypoints: int, n_stops: int, camera=None, gimbal: bool = False,
+                       autopilot: str = "px4") -> int:
     """MAVLink items of a mission (layout of `missionplan.export.items.mission_items`).
 
     Take-off, speed, landing, one NAV_WAYPOINT per waypoint, plus a gimbal
@@ -396,4 +404,4 @@ def mission_item_count(n_waypoints: int, n_stops: int, camera=None, gimbal: bool
     >>> mission_item_count(10, 4)
     13
     """
-    return int(item_count(int(n_waypoints), int(n_stops), items_per_stop(camera, gimbal)))
+    return int(item_count(int(n_waypoints), int(n_stops), items_per_stop(camera, gimbal, autopilot)))

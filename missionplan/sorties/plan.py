@@ -89,7 +89,8 @@ def _split_reason(p, scene) -> str:
     v = scene.vehicle
     pp = np.asarray(p.path_point)
     t = path_flight_time(scene, p.path, pp)
-    n = mission_item_count(len(p.path) - 1, int((pp >= 0).sum()), scene.camera, scene.camera is not None)
+    n = mission_item_count(len(p.path) - 1, int((pp >= 0).sum()), scene.camera, scene.camera is not None,
+                           scene.vehicle.autopilot)
     why = []
     if v.max_flight_time is not None and t > v.max_flight_time:
         why.append(f"tour {t:.0f} s > vehicle.max_flight_time {v.max_flight_time:g} s")

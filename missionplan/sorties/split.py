@@ -126,7 +126,7 @@ def split_sorties(path, path_point, scene, leg: Callable | None = None, *, gimba
     path_point = np.asarray(path_point, int)
     if gimbal is None:
         gimbal = scene.camera is not None
-    c = _Costs(path, path_point, scene, items_per_stop(scene.camera, gimbal))
+    c = _Costs(path, path_point, scene, items_per_stop(scene.camera, gimbal, scene.vehicle.autopilot))
     if c.k == 0:
         raise SortieError("tour: no inspection point to split")
     if c.whole_fits():

@@ -162,7 +162,7 @@ def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_L
     t0 = time.perf_counter()
     known = _known_legs(split)
     L, clear, counts, nverts = _lengths(plan, neighbours, known)
-    per_stop = items_per_stop(scene.camera, scene.camera is not None)
+    per_stop = items_per_stop(scene.camera, scene.camera is not None, scene.vehicle.autopilot)
     tm = time_model(v)
     dur_ms, items = _matrices(scene, tm, L, nverts, per_stop)
     t_matrix = time.perf_counter() - t0

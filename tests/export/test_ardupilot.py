@@ -99,3 +99,23 @@ def test_scene_autopilot_and_cli_flag(tmp_path):
     r = runner.invoke(app, ["build", str(scene), "-o", str(tmp_path / "c.plan"), "--autopilot", "inav"])
     assert r.exit_code == 2 and "px4, ardupilot" in r.stderr
     assert not (tmp_path / "b.plan").exists() and not (tmp_path / "c.plan").exists()
+
+
+def test_sorties_count_the_ardupilot_items(tmp_path):
+    """vehicle.max_items holds for the dialect written: each sortie's file within it, its item count as reported."""
+    from typer.testing import CliRunner
+
+    from missionplan.cli import app
+
+    text = open("tests/data/scenes/tiny.yaml").read()
+    scene = tmp_path / "few.yaml"
+    scene.write_text(text.replace("vehicle:\n", "vehicle:\n  max_items: 10\n", 1))
+    out = tmp_path / "f.plan"
+    r = CliRunner().invoke(app, ["build", str(scene), "-o", str(out), "--autopilot", "ardupilot", "--json"])
+    assert r.exit_code == 0, r.stderr
+    rows = json.loads(r.stdout)["sorties"]
+    assert len(rows) >= 2
+    for row in rows:
+        items = json.loads(open(row["file"]).read())["mission"]["items"]
+        assert len(items) == row["items"] <= 10
+        assert CONDITION_YAW in [it["command"] for it in items]
