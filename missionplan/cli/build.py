@@ -34,6 +34,13 @@ def _mesh_rows(scene, missions):
     return mesh_report(scene, certify_missions(missions, scene))
 
 
+def _with_autopilot(sc, autopilot: str | None):
+    """The scene with ``--autopilot`` as its vehicle's (the flag wins), so sorties count that dialect's items."""
+    if autopilot is None or autopilot == sc.vehicle.autopilot:
+        return sc
+    return dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, autopilot=autopilot))
+
+
 @app.command()
 def build(
     scene: Annotated[Path, typer.Argument(help="Scene YAML file (see the README's scene format).")],
@@ -72,9 +79,7 @@ def build(
             check_output(output)
         if view is not None:
             view_format(view)
-        sc = _scene(scene, output, seed, no_refine, no_cache)
-        if autopilot is not None and autopilot != sc.vehicle.autopilot:  # the flag wins: sorties count its items
-            sc = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, autopilot=autopilot))
+        sc = _with_autopilot(_scene(scene, output, seed, no_refine, no_cache), autopilot)
         with build_progress(stderr, stderr.is_terminal and not quiet) as (observer, progress):
             p = plan(sc, method="flat" if flat else "hierarchical", observer=observer, progress=progress,
                      workers=workers, scheduler=scheduler)
