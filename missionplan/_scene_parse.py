@@ -36,6 +36,14 @@ __all__ = [
 
 #: Scene files larger than this are refused before parsing (bytes).
 MAX_FILE_BYTES = 64 * 1024 * 1024
+#: Deepest nesting of YAML collections read (a scene needs 5).
+MAX_DEPTH = 32
+#: Most entries of any one YAML list, checked while reading (the largest list limit, inspection points).
+MAX_SEQUENCE = 50_000
+#: Most YAML nodes read, aliases counted at the size they expand to (refuses alias bombs while reading).
+MAX_NODES = 2_000_000
+#: Most digits of an integer (a longer one is refused while reading).
+MAX_DIGITS = 30
 
 _MISSING = object()
 
@@ -46,11 +54,64 @@ _MISSING = object()
 
 
 class _SceneLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate keys and reads ``1e3`` as a number.
+    """SafeLoader that refuses duplicate keys, reads scalars as YAML 1.2 does, and bounds what it reads.
 
-    PyYAML follows YAML 1.1, where a float needs a dot (``1e3`` is a string);
-    scene files use the YAML 1.2 reading, so ``clearance: 5e-1`` is 0.5.
+    PyYAML follows YAML 1.1, where a float needs a dot (``1e3`` is a string),
+    ``yes``/``no``/``on``/``off`` are booleans and ``0300`` is octal 192.
+    Scene files use the YAML 1.2 reading: ``5e-1`` is 0.5, only
+    ``true``/``false`` are booleans (``name: NO`` is the string "NO"), and an
+    integer with a leading zero is refused as ambiguous. While composing,
+    nesting deeper than :data:`MAX_DEPTH`, a list longer than
+    :data:`MAX_SEQUENCE`, more than :data:`MAX_NODES` nodes (an alias counts
+    as the whole value it repeats) and integers of more than
+    :data:`MAX_DIGITS` digits are refused before anything is built.
     """
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+        self._nodes = 0
+        self._weights: dict = {}
+        self._path: list = []
+
+    def _refuse(self, what: str, mark) -> None:
+        at = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        where = "".join(self._path).lstrip(".")
+        raise _Refused(f"{at}{where}: {what}" if where else f"{at}{what}")
+
+    def compose_node(self, parent, index):
+        step = f"[{index}]" if isinstance(index, int) else (f".{index.value}" if isinstance(index, yaml.ScalarNode)
+                                                            else "")
+        self._path.append(step)
+        self._depth += 1
+        event = self.peek_event()
+        if self._depth > MAX_DEPTH:
+            self._refuse(f"nested more than {MAX_DEPTH} levels deep", event.start_mark)
+        if isinstance(index, int) and index >= MAX_SEQUENCE:
+            self._path.pop()
+            self._refuse(f"a list of more than {MAX_SEQUENCE} entries", event.start_mark)
+        before = self._nodes
+        self._nodes += self._weights.get(event.anchor, 1) if isinstance(event, yaml.AliasEvent) else 1
+        if self._nodes > MAX_NODES:
+            self._refuse(f"more than {MAX_NODES} values (aliases counted expanded)", event.start_mark)
+        node = super().compose_node(parent, index)
+        if not isinstance(event, yaml.AliasEvent) and event.anchor is not None:
+            self._weights[event.anchor] = self._nodes - before
+        self._depth -= 1
+        self._path.pop()
+        return node
+
+    def construct_yaml_int(self, node):
+        digits = node.value.lstrip("+-").replace("_", "")
+        if len(digits) > MAX_DIGITS:
+            self._path = []
+            self._refuse(f"an integer of {len(digits)} digits (at most {MAX_DIGITS})", node.start_mark)
+        return int(node.value.replace("_", ""))
+
+    def construct_leading_zero(self, node):
+        self._path = []
+        self._refuse(f"{node.value!r}: an integer with a leading zero is ambiguous (YAML 1.1 reads it as octal); "
+                     f"write {node.value.lstrip('+-').lstrip('0') or '0'}", node.start_mark)
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
@@ -78,11 +139,28 @@ class _DuplicateKey(Exception):
     pass
 
 
+class _Refused(Exception):
+    pass
+
+
+_LEADING_ZERO = "tag:missionplan,2026:leading-zero"
+# YAML 1.2 core schema for booleans and integers: drop YAML 1.1's yes/no/on/off, octal and base-60 forms.
+_SceneLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in rules if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:int")]
+    for first, rules in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_SceneLoader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                                   list("tTfF"))
+_SceneLoader.add_implicit_resolver(_LEADING_ZERO, re.compile(r"^[-+]?0[0-9_]+$"), list("-+0"))
+_SceneLoader.add_implicit_resolver("tag:yaml.org,2002:int", re.compile(r"^[-+]?(?:0|[1-9][0-9_]*)$"),
+                                   list("-+0123456789"))
 _SceneLoader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
     list("-+0123456789"),
 )
+_SceneLoader.add_constructor("tag:yaml.org,2002:int", _SceneLoader.construct_yaml_int)
+_SceneLoader.add_constructor(_LEADING_ZERO, _SceneLoader.construct_leading_zero)
 
 
 def read_yaml(path) -> object:
@@ -115,8 +193,10 @@ def read_yaml(path) -> object:
         raise SceneError(where, f"is not UTF-8 text (byte {exc.start})") from None
     try:
         return yaml.load(text, Loader=_SceneLoader)  # noqa: S506 - a SafeLoader subclass
-    except _DuplicateKey as exc:
+    except (_DuplicateKey, _Refused) as exc:
         raise SceneError(where, str(exc)) from None
+    except RecursionError:  # not reached with MAX_DEPTH; kept so that no input gives a traceback
+        raise SceneError(where, "nested too deeply") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "malformed YAML"
@@ -166,6 +246,14 @@ def _is_number(value) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
+def _float(value) -> float:
+    """``float(value)``; inf for an integer too large for a float (which ``float`` refuses with OverflowError)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf
+
+
 def number(
     value,
     path: str,
@@ -178,7 +266,7 @@ def number(
     """A finite real number (not a bool, not a string), optionally bounded."""
     if not _is_number(value):
         raise SceneError(path, "must be a number", value)
-    x = float(value)
+    x = _float(value)
     if not math.isfinite(x):
         raise SceneError(path, "must be finite", value)
     if positive and not x > 0:
@@ -229,7 +317,7 @@ def coordinate(value, path: str, *, what: str = "[x, y, z]") -> np.ndarray:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise SceneError(path, f"must be a list of three numbers {what}", value)
     for v in value:
-        if not _is_number(v) or not math.isfinite(float(v)):
+        if not _is_number(v) or not math.isfinite(_float(v)):
             raise SceneError(path, f"must be three finite numbers {what}", value)
     return np.array([float(v) for v in value])
 

@@ -210,7 +210,7 @@ def test_defaults_of_a_minimal_scene():
     """Without vehicle, planner and optional sections, the documented defaults apply."""
     s = parse_scene({"missionplan": 1, "start": [0, 0, 0], "inspection_points": [[1, 1, 1]]})
     assert s.name == "scene" and s.source == "<mapping>"
-    assert s.origin is None and s.ground is None and s.obstacles == ()
+    assert s.origin is None and s.ground == 0.0 and s.obstacles == ()
     assert s.vehicle == Vehicle() and s.vehicle.max_flight_time is None and s.vehicle.max_items is None
     assert s.planner == PlannerParams()
     assert (s.planner.intermediate_points, s.planner.edge_radius, s.planner.seed, s.planner.cost) == (1000, 3.0, 0, "distance")

@@ -159,9 +159,11 @@ def from_halfspaces(A, b) -> Polytope:
     b = np.asarray(b, float)
     if A.ndim != 2 or A.shape[1] != 3 or b.shape != (A.shape[0],):
         raise ValueError("A must be (m, 3) and b (m,)")
-    norms = np.linalg.norm(A, axis=1)
-    if np.any(norms == 0):
+    scale = np.abs(A).max(axis=1)  # rows scaled to 1 first: the norm of [1e200, 0, 0] overflows
+    if np.any(scale == 0):
         raise ValueError("a row of A is zero")
+    A, b = A / scale[:, None], b / scale
+    norms = np.linalg.norm(A, axis=1)
     An, bn = A / norms[:, None], b / norms
     # Chebyshev centre: the largest ball inside; radius > 0 means volume.
     c = np.zeros(4)

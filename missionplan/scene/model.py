@@ -13,10 +13,13 @@ from ..coverage.spec import DEFAULT_HFOV, DEFAULT_VFOV, CoverageSpec
 from ..geometry.mesh import MeshSource
 from ..geometry.polytope import ObstacleSet, Polytope
 
-__all__ = ["Origin", "Vehicle", "PlannerParams", "Camera", "Geofence", "Obstacle", "Scene", "LIMITS",
+__all__ = ["Origin", "Vehicle", "PlannerParams", "Camera", "Geofence", "Obstacle", "Scene", "LIMITS", "VEHICLE_MAX",
            "takeoff_height"]
 
-#: Sizes refused up front (absurd inputs are never attempted).
+#: Sizes refused up front (absurd inputs are never attempted). ``extent``: metres from local
+#: (0, 0, 0) that no coordinate (start, ground, point, obstacle vertex) may exceed on any axis; beyond
+#: it the local tangent frame is no longer the mission's (the landing check of a scene 5,000 km out
+#: misses by 27 km) and float spacing grows past a millimetre.
 LIMITS = {
     "intermediate_points": 200_000,
     "global_intermediate_points": 200_000,
@@ -24,7 +27,11 @@ LIMITS = {
     "inspection_points": 200_000,  # issue 12: fields of thousands of pylons (57,600 points planned in the benchmark)
     "vertices": 10_000,
     "halfspaces": 10_000,
+    "extent": 10_000.0,
 }
+#: Largest values of the vehicle's numbers (beyond them a value is a typo, and arithmetic overflows).
+VEHICLE_MAX = {"max_speed": 50.0, "clearance": 100.0, "acceptance_radius": 100.0, "hold_time": 3600.0,
+               "max_flight_time": 86_400.0}
 
 
 
@@ -145,7 +152,9 @@ class Scene:
     start : (3,) float
         p*, the take-off and landing position.
     ground : float or None
-        z of the ground plane.
+        z of the ground plane; a scene read without ``ground`` gets the
+        start's z (the plane the vehicle stands on, the simulator's ground).
+        None only for a Scene built by hand.
     vehicle, planner : Vehicle, PlannerParams
     obstacles : tuple of Obstacle
     points : (k, 3) float

@@ -20,7 +20,7 @@ from ..geometry.polytope import ObstacleSet, Polytope
 from .._scene_mesh import check_mesh_clearance, mesh_obstacle
 from ..coverage.spec import RESERVED_PREFIX, CoverageSpec, parse_coverage, parse_fov
 from .checks import check_ceiling, check_clearance, check_ground, check_takeoff
-from .model import LIMITS, Camera, Geofence, Obstacle, Origin, PlannerParams, Scene, Vehicle, takeoff_height
+from .model import LIMITS, VEHICLE_MAX, Camera, Geofence, Obstacle, Origin, PlannerParams, Scene, Vehicle, takeoff_height
 
 __all__ = ["load_scene", "parse_scene"]
 
@@ -101,9 +101,13 @@ def parse_scene(mapping, *, source: str = "<mapping>", mesh_cache: bool = True) 
     raw_obstacles, raw_points = _sized_lists(top)
     kw = _sections(top, source)  # in the order of the format, so the first broken rule is the one reported
     start = P.coordinate(P.require(top, "start", ""), "start")
-    ground = P.number(top["ground"], "ground") if top.get("ground") is not None else None
+    # Without `ground`, the ground is the plane through `start`: the vehicle stands there, the simulator's
+    # ground is there, so planner, check and simulator all keep waypoints `clearance` above it (D2).
+    ground = P.number(top["ground"], "ground") if top.get("ground") is not None else float(start[2])
     points, yaw, point_names = _points(raw_points)
+    _check_extent(start, ground, points, [])  # before any geometry is built on far coordinates
     obstacles, mesh_fields = _obstacles(raw_obstacles, source, mesh_cache)
+    _check_extent(start, ground, points, obstacles)
     clearance = kw["vehicle"].clearance
     coverage = _coverage(top, kw["camera"], obstacles, clearance, point_names)
     _check_rules(obstacles, mesh_fields, start, points, ground, clearance, kw["geofence"])
@@ -184,11 +188,13 @@ def _vehicle(raw) -> Vehicle:
     kw: dict = {}
     for key in ("max_speed", "clearance", "acceptance_radius"):
         if key in v:
-            kw[key] = P.number(v[key], f"vehicle.{key}", positive=True)
+            kw[key] = _bounded(P.number(v[key], f"vehicle.{key}", positive=True), key, v[key])
     if v.get("max_flight_time") is not None:  # null: unlimited, as when absent
-        kw["max_flight_time"] = P.number(v["max_flight_time"], "vehicle.max_flight_time", positive=True)
+        kw["max_flight_time"] = _bounded(P.number(v["max_flight_time"], "vehicle.max_flight_time", positive=True),
+                                         "max_flight_time", v["max_flight_time"])
     if "hold_time" in v:
-        kw["hold_time"] = P.number(v["hold_time"], "vehicle.hold_time", nonnegative=True)
+        kw["hold_time"] = _bounded(P.number(v["hold_time"], "vehicle.hold_time", nonnegative=True), "hold_time",
+                                   v["hold_time"])
     if v.get("max_items") is not None:
         kw["max_items"] = P.integer(v["max_items"], "vehicle.max_items", minimum=4)
     if "autopilot" in v:
@@ -196,6 +202,28 @@ def _vehicle(raw) -> Vehicle:
     if "model" in v:
         kw["model"] = P.choice(v["model"], "vehicle.model", ("paper", "px4"))
     return Vehicle(**kw)
+
+
+def _bounded(x: float, key: str, raw) -> float:
+    if x > VEHICLE_MAX[key]:
+        raise SceneError(f"vehicle.{key}", f"must be at most {VEHICLE_MAX[key]:g}", raw)
+    return x
+
+
+def _check_extent(start, ground, points, obstacles) -> None:
+    """No coordinate farther than ``LIMITS["extent"]`` from local (0, 0, 0) on any axis."""
+    limit = LIMITS["extent"]
+    parts = [("start", start[None]), ("inspection_points", points)]
+    parts += [(f"obstacles[{o.name}]", o.polytope.vertices) for o in obstacles]
+    if ground is not None and abs(ground) > limit:
+        raise SceneError("ground", f"is more than {limit:g} m from the origin (the scene extent limit)", ground)
+    for path, x in parts:
+        far = np.flatnonzero(np.abs(x).max(axis=1) > limit) if len(x) else []
+        if len(far):
+            i = int(far[0])
+            where = f"{path}[{i}]" if path == "inspection_points" else path
+            raise SceneError(where, f"is more than {limit:g} m from the origin on an axis (the scene extent limit)",
+                             [float(f"{v:.6g}") for v in x[i]])
 
 
 def _planner(raw) -> PlannerParams:
