@@ -344,8 +344,9 @@ def fly(params: QuadrotorParams, start, waypoints, speed: float, *, dt: float | 
         Seconds between trajectory rows (rounded to whole control periods).
     max_time : float, optional
         Simulated seconds after which the flight is abandoned (``finished``
-        False in the result). Default: 3 L / speed + holds + 120 s, L the
-        polyline length from ``start`` through the waypoints.
+        False in the result). Default: 3 (L / speed + holds) + 120 s + 10 s
+        per waypoint, L the polyline length from ``start`` through the
+        waypoints (a mission of 200,000 waypoints at one spot still ends).
     obstacles : callable or object with ``distance``, optional
         ``distance(points (m, 3)) -> (m,)`` metres to the nearest obstacle;
         the result then reports the smallest clearance along the trajectory.
@@ -365,8 +366,8 @@ def fly(params: QuadrotorParams, start, waypoints, speed: float, *, dt: float | 
     length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
     holds = float(sum(w.hold for w in flight.waypoints if w.stop))
     expected = length / flight.speed + holds
-    if max_time is None:
-        max_time = 3.0 * expected + 120.0
+    if max_time is None:  # bounded by the mission's own size: its length, holds, and every waypoint it has
+        max_time = 3.0 * expected + 120.0 + 10.0 * len(flight.waypoints)
     chunk = max(1, int(round(progress_every / flight.params.dt)))
     limit = int(math.ceil(max_time / flight.params.dt))
     while not flight.done and flight.steps < limit:

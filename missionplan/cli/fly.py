@@ -141,6 +141,9 @@ def fly(
         if not result.finished:
             raise MissionPlanError(f"flight did not finish within {result.total_time:.0f} s simulated "
                                    f"({len(result.reached)} of {result.n_waypoints} waypoints reached)")
+        if not result.landed:
+            raise MissionPlanError("the mission ends without landing (no NAV_LAND item): the vehicle is left "
+                                   "hovering after its last waypoint")
         if scn is not None:
             check_clearance(result, scn.vehicle.clearance)
 
@@ -149,6 +152,7 @@ def _print_result(result, label: str, scn, json_out: bool) -> None:
     """The flight's summary: one JSON object, or a table (and a note when there is no scene)."""
     if json_out:
         out = result.summary()
+        out["finished"] = bool(result.finished and result.landed)  # a flight that never lands has not finished
         out["mission"] = label
         out["clearance_limit"] = SAFETY_FRACTION * scn.vehicle.clearance if scn is not None else None
         typer.echo(json_text(out, sort_keys=True))

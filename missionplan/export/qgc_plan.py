@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 
 from ..atomic import write_atomic
-from ..errors import ExportError, MissionFileError
+from ..errors import ExportError, MissionFileError, _short
 from .dialects import dialect_items
 from .items import MavItem, home_position
 
@@ -161,7 +161,8 @@ def parse_qgc_plan(doc, where: str = "plan") -> tuple[tuple[float, float, float]
         _fail(where, f"mission.version: only 2 is supported (got {mission.get('version')!r})")
     home = mission.get("plannedHomePosition")
     if not (isinstance(home, list) and len(home) == 3 and all(isinstance(v, (int, float)) for v in home)):
-        _fail(where, f"mission.plannedHomePosition: [lat, lon, alt] expected (got {home!r})")
+        _fail(where, f"mission.plannedHomePosition: [lat, lon, alt] expected (got {_short(home)})")
+    home = [_finite_float(v, where, "mission.plannedHomePosition") for v in home]
     raw_items = mission.get("items")
     if not isinstance(raw_items, list):
         _fail(where, "mission.items: missing or not a list")
@@ -181,15 +182,26 @@ def parse_qgc_plan(doc, where: str = "plan") -> tuple[tuple[float, float, float]
                 _fail(where, f"{field}.{key}: missing")
         params = it["params"]
         if not (isinstance(params, list) and len(params) == 7):
-            _fail(where, f"{field}.params: a list of 7 values expected (got {params!r})")
+            _fail(where, f"{field}.params: a list of 7 values expected (got {_short(params)})")
         if not all(p is None or (isinstance(p, (int, float)) and not isinstance(p, bool)) for p in params):
-            _fail(where, f"{field}.params: numbers or null expected (got {params!r})")
+            _fail(where, f"{field}.params: numbers or null expected (got {_short(params)})")
         if not isinstance(it["command"], int) or not isinstance(it["frame"], int):
             _fail(where, f"{field}: command and frame must be integers")
-        vals = [math.nan if p is None else float(p) for p in params]
+        vals = [math.nan if p is None else _finite_float(p, where, f"{field}.params", allow_inf=True) for p in params]
         items.append(MavItem(it["command"], it["frame"], tuple(vals[:4]), vals[4], vals[5], vals[6],
                              bool(it["autoContinue"])))
     return (float(home[0]), float(home[1]), float(home[2])), items
+
+
+def _finite_float(v, where: str, field: str, *, allow_inf: bool = False) -> float:
+    """``float(v)``, refusing an integer too large for a float (a 400-digit number) and, unless allowed, inf/NaN."""
+    try:
+        x = float(v)
+    except OverflowError:
+        _fail(where, f"{field}: a number too large ({_short(v)})")
+    if not allow_inf and not math.isfinite(x):
+        _fail(where, f"{field}: must be finite (got {x})")
+    return x
 
 
 def read_qgc_plan(path) -> tuple[tuple[float, float, float], list[MavItem]]:
@@ -216,4 +228,8 @@ def read_qgc_plan(path) -> tuple[tuple[float, float, float], list[MavItem]]:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise MissionFileError(f"{path}: not JSON (line {exc.lineno}: {exc.msg})") from None
+    except RecursionError:
+        raise MissionFileError(f"{path}: JSON nested too deeply") from None
+    except ValueError as exc:  # an integer of more than 4300 digits
+        raise MissionFileError(f"{path}: not readable JSON ({str(exc)[:80]})") from None
     return parse_qgc_plan(doc, where=str(path))

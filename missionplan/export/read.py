@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MissionFileError
-from ..geometry.geodesy import geodetic_to_enu, geodetic_to_enu_at_height
+from ..geometry.geodesy import EXTENT_LIMIT, geodetic_to_enu, geodetic_to_enu_at_height
 from .items import (
     DO_CHANGE_SPEED,
     DO_GIMBAL_MANAGER_PITCHYAW,
@@ -144,9 +144,13 @@ def waypoints_from_items(items, home, origin=None) -> FlightPlan:
     """
     items = list(items)
     home = (float(home[0]), float(home[1]), float(home[2]))
+    _check_position("home", home[0], home[1], home[2])
+    for k, it in enumerate(items):
+        _check_item(k, it)
     ref = origin if origin is not None else home
     start = geodetic_to_enu([home[0]], [home[1]], [home[2]], ref)[0]
     where = _nav_positions(items, home, ref)
+    _check_extent(start, where)
     walk = _Walk()
     for k, it in enumerate(items):
         walk.add(k, it, where)
@@ -168,6 +172,42 @@ def waypoints_from_items(items, home, origin=None) -> FlightPlan:
         unknown=tuple(walk.unknown),
         items=tuple(items),
     )
+
+
+#: Largest |altitude| read, metres (above Everest, below the Dead Sea shore by far).
+MAX_ALTITUDE = 20_000.0
+#: Longest hold (param 1 of a waypoint) read, seconds.
+MAX_HOLD = 3600.0
+
+
+def _check_position(what: str, lat: float, lon: float, alt: float, *, nan_ok: bool = False) -> None:
+    """Latitude in [-90, 90], longitude in [-180, 180], altitude finite and within :data:`MAX_ALTITUDE`."""
+    for name, v, lim in (("latitude", lat, 90.0), ("longitude", lon, 180.0), ("altitude", alt, MAX_ALTITUDE)):
+        if nan_ok and math.isnan(v):
+            continue
+        if not (math.isfinite(v) and -lim <= v <= lim):
+            raise MissionFileError(f"{what}: {name} {v:.6g} is not a finite number in [{-lim:g}, {lim:g}]")
+
+
+def _check_item(k: int, it: MavItem) -> None:
+    """Ranges and finiteness of one item's position and hold (NaN lat/lon: take-off or landing in place)."""
+    if it.command in _NAV and it.frame in _POSITION_FRAMES:
+        in_place = it.command != NAV_WAYPOINT
+        _check_position(f"items[{k}]", it.x, it.y, it.z, nan_ok=in_place)
+    if it.command == NAV_WAYPOINT:
+        hold = it.params[0]
+        if not (math.isnan(hold) or 0.0 <= hold <= MAX_HOLD):
+            raise MissionFileError(f"items[{k}]: hold (param 1) {hold:.6g} s is not in [0, {MAX_HOLD:g}]")
+
+
+def _check_extent(start, where: dict) -> None:
+    """Every position within :data:`~missionplan.geometry.geodesy.EXTENT_LIMIT` of the local origin."""
+    for k, p in [(-1, start)] + sorted(where.items()):
+        far = float(np.abs(p).max())
+        if far > EXTENT_LIMIT:
+            what = "home" if k < 0 else f"items[{k}]"
+            raise MissionFileError(f"{what}: {far / 1000:.6g} km from the local origin (the scene or home), beyond "
+                                   f"the extent limit {EXTENT_LIMIT / 1000:g} km")
 
 
 _POSITION_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT)
@@ -254,6 +294,9 @@ def read_mission_file(path) -> tuple[tuple[float, float, float], list[MavItem]]:
 
 
 def load_flight_plan(path, origin=None) -> FlightPlan:
-    """`read_mission_file` then `waypoints_from_items`."""
+    """`read_mission_file` then `waypoints_from_items` (errors name the file)."""
     home, items = read_mission_file(path)
-    return waypoints_from_items(items, home, origin)
+    try:
+        return waypoints_from_items(items, home, origin)
+    except MissionFileError as exc:
+        raise MissionFileError(f"{path}: {exc}") from None

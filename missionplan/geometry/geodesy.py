@@ -16,7 +16,13 @@ from __future__ import annotations
 import numpy as np
 import pymap3d
 
-__all__ = ["enu_to_geodetic", "geodetic_to_enu", "geodetic_to_enu_at_height"]
+__all__ = ["EXTENT_LIMIT", "enu_to_geodetic", "geodetic_to_enu", "geodetic_to_enu_at_height"]
+
+
+#: Metres from the local origin that no scene coordinate and no mission waypoint may exceed on
+#: any axis: the tangent frame is the mission's only near its origin (a scene 5,000 km out missed
+#: its own landing check by 27 km), and a mission's size bounds its simulation.
+EXTENT_LIMIT = 10_000.0
 
 
 def _origin_tuple(origin) -> tuple[float, float, float]:

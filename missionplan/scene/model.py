@@ -11,6 +11,7 @@ import numpy as np
 
 from ..coverage.spec import DEFAULT_HFOV, DEFAULT_VFOV, CoverageSpec
 from ..geometry.mesh import MeshSource
+from ..geometry.geodesy import EXTENT_LIMIT
 from ..geometry.polytope import ObstacleSet, Polytope
 
 __all__ = ["Origin", "Vehicle", "PlannerParams", "Camera", "Geofence", "Obstacle", "Scene", "LIMITS", "VEHICLE_MAX",
@@ -27,7 +28,7 @@ LIMITS = {
     "inspection_points": 200_000,  # issue 12: fields of thousands of pylons (57,600 points planned in the benchmark)
     "vertices": 10_000,
     "halfspaces": 10_000,
-    "extent": 10_000.0,
+    "extent": EXTENT_LIMIT,
 }
 #: Largest values of the vehicle's numbers (beyond them a value is a typo, and arithmetic overflows).
 VEHICLE_MAX = {"max_speed": 50.0, "clearance": 100.0, "acceptance_radius": 100.0, "hold_time": 3600.0,

@@ -26,7 +26,8 @@ and the scene, and answers a field team's questions one row each:
     The estimate of :func:`missionplan.mission.estimate.estimate_flight_time` is at
     most ``vehicle.max_flight_time``.
 ``landing``
-    The mission ends with a NAV_LAND at ``start``; ``no RTL``: it has no
+    The mission ends with a NAV_LAND at the scene's ``start``, and the
+    file's home is there too (a mission of another scene fails here); ``no RTL``: it has no
     return-to-launch (whose straight return ignores obstacles).
 
 Rows whose limit the scene does not set pass with a note saying so.
@@ -227,8 +228,8 @@ def read_plan_fence(path) -> dict | None:
         return None
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise MissionFileError(f"{path}: {exc}") from None
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:  # ValueError: JSONDecodeError, huge ints
+        raise MissionFileError(f"{path}: {str(exc)[:120] or 'JSON nested too deeply'}") from None
     gf = doc.get("geoFence") if isinstance(doc, dict) else None
     polys = gf.get("polygons", []) if isinstance(gf, dict) else []
     out = []
@@ -368,7 +369,7 @@ def check_mission(mission, scene, *, fence: dict | None = None, tolerance: float
     t = estimate_flight_time(f.polyline, f.stops, scene.vehicle, hold=f.hold,
                              takeoff=f.has_takeoff, landing=f.land is not None, yaw=f.yaw)
     rows.append(_time_row(t, scene))
-    rows.append(_landing_row(f))
+    rows.append(_landing_row(f, scene))
     rows.append(CheckRow("no RTL", not f.rtl,
                          "uses NAV_RETURN_TO_LAUNCH (its straight return ignores obstacles)" if f.rtl
                          else "no return-to-launch item"))
@@ -389,10 +390,16 @@ def _time_row(t: float, scene) -> CheckRow:
     return CheckRow("flight time", t <= limit, f"about {t:.0f} s, limit vehicle.max_flight_time {limit:g} s")
 
 
-def _landing_row(f: _Flown) -> CheckRow:
+def _landing_row(f: _Flown, scene) -> CheckRow:
+    """NAV_LAND at the scene's start, and the file's home there too (not the file's own home: D10)."""
     if f.land is None:
         return CheckRow("landing", False, "no NAV_LAND item")
-    off = float(np.linalg.norm((f.land - f.start)[:2]))
+    start = np.asarray(scene.start, float)
+    off = float(np.linalg.norm((f.land - start)[:2]))
+    home = float(np.linalg.norm((f.start - start)[:2]))
+    if home > 0.5:
+        return CheckRow("landing", False, f"the file's home is {home:.2f} m from the scene's start "
+                                          f"(a mission of another scene?); lands {off:.2f} m from start")
     return CheckRow("landing", off <= 0.5, f"lands {off:.2f} m from start" if off > 0.01 else "lands at start")
 
 
