@@ -70,7 +70,8 @@ def test_estimate_counts_climb_legs_holds_descent():
 
 def test_gimbal_auto_aims_at_nearest_obstacle_point():
     """auto: pitch down toward a box below and beside; fixed: the number; transit: NaN."""
-    scene = parse_scene({"missionplan": 1, "start": [0, 0, 0], "camera": {"gimbal_pitch": "auto"},
+    # start 1 m below the box: without `ground` the ground is the start's plane, and (2, 0, 0.5) is above it
+    scene = parse_scene({"missionplan": 1, "start": [0, 0, -1], "camera": {"gimbal_pitch": "auto"},
                          "obstacles": [{"box": {"min": [3, -1, 0], "max": [4, 1, 1]}}],
                          "inspection_points": [[0, 0, 4], [2, 0, 0.5]]})
     m = type("M", (), {"positions": np.array([[0, 0, 4.0], [1, 5, 3], [2, 0, 0.5]]),
