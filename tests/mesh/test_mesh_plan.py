@@ -121,7 +121,7 @@ def test_points_are_validated_against_the_triangles(mesh_dir, mesh_scene):
     with pytest.raises(SceneError, match=r"inspection_points\[0\]: is 0\.2 m from mesh obstacle 'model'"):
         mesh_scene(mesh_dir, "torus.stl", [[5.2, 0, 3]])
     with pytest.raises(SceneError, match=r"^start: is inside mesh obstacle 'model'"):
-        mesh_scene(mesh_dir, "torus.stl", [[0, 0, 3]], start=(4.0, 0, 3))
+        mesh_scene(mesh_dir, "torus.stl", [[0, 0, 4]], start=(4.0, 0, 3))  # the point above the start: no ground is the start's plane
 
 
 def test_too_coarse_a_decomposition_names_concavity(mesh_dir, mesh_scene):
