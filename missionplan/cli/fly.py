@@ -138,14 +138,19 @@ def fly(
         result = _run(params, start, wps, speed, dist, show=not json_out and is_tty())
         _write_outputs(result, wps, trajectory, plot, label)
         _print_result(result, label, scn, json_out)
-        if not result.finished:
-            raise MissionPlanError(f"flight did not finish within {result.total_time:.0f} s simulated "
-                                   f"({len(result.reached)} of {result.n_waypoints} waypoints reached)")
-        if not result.landed:
-            raise MissionPlanError("the mission ends without landing (no NAV_LAND item): the vehicle is left "
-                                   "hovering after its last waypoint")
-        if scn is not None:
-            check_clearance(result, scn.vehicle.clearance)
+        _fail_unless_done(result, scn)
+
+
+def _fail_unless_done(result, scn) -> None:
+    """Exit 1 unless the flight finished, landed, and (with a scene) kept half the clearance."""
+    if not result.finished:
+        raise MissionPlanError(f"flight did not finish within {result.total_time:.0f} s simulated "
+                               f"({len(result.reached)} of {result.n_waypoints} waypoints reached)")
+    if not result.landed:
+        raise MissionPlanError("the mission ends without landing (no NAV_LAND item): the vehicle is left "
+                               "hovering after its last waypoint")
+    if scn is not None:
+        check_clearance(result, scn.vehicle.clearance)
 
 
 def _print_result(result, label: str, scn, json_out: bool) -> None:
