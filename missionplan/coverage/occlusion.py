@@ -103,7 +103,8 @@ class TriangleBVH:
                 reps = self.count[n]
                 ss = np.repeat(s, reps)
                 tt = np.repeat(self.start[n] - np.cumsum(reps) + reps, reps) + np.arange(reps.sum())
-                got = _segment_triangle(P[ss], D[ss], self.tri[tt])
+                t0 = self.tri[tt, 0]
+                got = _segment_triangle(P[ss], D[ss], t0, self.tri[tt, 1] - t0, self.tri[tt, 2] - t0)
                 hit[ss[got]] = True
             seg, node = seg[~leaf], node[~leaf]
             seg = np.r_[seg, seg]
@@ -113,19 +114,26 @@ class TriangleBVH:
         return hit
 
 
-def _segment_triangle(P: np.ndarray, D: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """Moller-Trumbore: does P + t D, t in [0, 1], meet each triangle?"""
-    e1 = tri[:, 1] - tri[:, 0]
-    e2 = tri[:, 2] - tri[:, 0]
-    h = np.cross(D, e2)
-    a = np.einsum("ij,ij->i", e1, h)
+def _cross(a, b):
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
+def _dot(a, b):
+    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
+
+
+def _segment_triangle(P: np.ndarray, D: np.ndarray, v0: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """Moller-Trumbore: does P + t D, t in [0, 1], meet each triangle (corner v0, edges e1, e2)?"""
+    h = _cross(D, e2)
+    a = _dot(e1, h)
     ok = np.abs(a) > 1e-14
     f = np.where(ok, 1.0 / np.where(ok, a, 1.0), 0.0)
-    s = P - tri[:, 0]
-    u = f * np.einsum("ij,ij->i", s, h)
-    q = np.cross(s, e1)
-    v = f * np.einsum("ij,ij->i", D, q)
-    t = f * np.einsum("ij,ij->i", e2, q)
+    s = P - v0
+    u = f * _dot(s, h)
+    q = _cross(s, e1)
+    v = f * _dot(D, q)
+    t = f * _dot(e2, q)
     return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
 
 
