@@ -21,6 +21,11 @@ import numpy as np
 
 from . import _scene_parse as P
 from .errors import SceneError
+from .geometry.decompose import decompose
+from .geometry.mesh import load_mesh
+from .geometry.polytope import ObstacleSet, point_distance, points_clearance_ok
+from .geometry.meshdist import triangle_index
+from .geometry.polytope import segments_clearance_ok
 
 __all__ = ["MeshField", "mesh_obstacle", "check_mesh_clearance", "MESH_KEYS"]
 
@@ -51,8 +56,6 @@ def mesh_obstacle(raw, name: str, path: str, *, source: str, cache: bool = True)
     SceneError
         A bad field, or a file :func:`~missionplan.geometry.mesh.load_mesh` refuses.
     """
-    from .geometry.decompose import decompose
-    from .geometry.mesh import load_mesh
 
     m = P.mapping(raw, path)
     P.check_keys(m, MESH_KEYS, path)
@@ -93,7 +96,6 @@ def _against_mesh(index, field: MeshField, label: str, x: np.ndarray, clearance:
 
 def _against_parts(field: MeshField, label: str, x: np.ndarray, clearance: float) -> None:
     """Refuse the first point clear of the mesh but not of its convex parts (the decomposition is too coarse)."""
-    from .geometry.polytope import ObstacleSet, point_distance, points_clearance_ok
 
     parts = field.decomposition.parts
     ok = points_clearance_ok(ObstacleSet.of(list(parts)), x, clearance)
@@ -121,8 +123,6 @@ def check_mesh_clearance(fields, start: np.ndarray, column_top: np.ndarray, poin
         obstacle and the distance; or ``...mesh.concavity`` when only the
         convex parts are in the way.
     """
-    from .geometry.meshdist import triangle_index
-    from .geometry.polytope import ObstacleSet, segments_clearance_ok
 
     for f in fields:
         index = triangle_index(f.source)

@@ -22,6 +22,7 @@ import numpy as np
 import yaml
 
 from .atomic import write_atomic
+from .mesh_examples import arch_bridge, truss_tower
 
 __all__ = ["bridge", "pylon_grid", "gas_station", "dump", "PYLON_SIZE", "PYLON_SPACING", "PYLON_X0", "main"]
 
@@ -261,7 +262,6 @@ _GENERATED = (
 
 def main(argv: list[str] | None = None) -> int:
     """Write ``bridge.yaml``, ``gas_station.yaml`` and the mesh scenes (with their models) into ``--out``."""
-    from .mesh_examples import arch_bridge, truss_tower
 
     parser = argparse.ArgumentParser(prog="python -m missionplan.examples", description=main.__doc__)
     parser.add_argument("--out", default="missions", help="folder to write into (default: missions)")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from .mission.estimate import estimate_flight_time, polyline_yaw
 
 __all__ = ["PlanReport", "plan_report", "mission_flight_time"]
 
@@ -111,7 +112,6 @@ class PlanReport:
 
 def mission_flight_time(mission, vehicle) -> float:
     """Estimated seconds to fly ``mission``: see :func:`missionplan.mission.estimate.estimate_flight_time`."""
-    from .mission.estimate import estimate_flight_time, polyline_yaw
 
     stops = np.r_[False, False, mission.stop, False]
     hold = np.r_[0.0, 0.0, mission.hold, 0.0]

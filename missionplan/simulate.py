@@ -44,7 +44,7 @@ def model_params(model: str | None = None, scene=None):
     MissionFileError
         An unreadable or invalid parameter file (the message names the key).
     """
-    import sitl
+    import sitl  # noqa: PLC0415 - the numba-compiled simulator, loaded only when something is flown or timed
 
     if model is None:
         model = scene.vehicle.model if scene is not None else "paper"
@@ -64,7 +64,7 @@ def mission_waypoints(mission) -> list:
     planner checked), facing the first waypoint's yaw; the landing flies
     level to above ``start`` (the last waypoint already is) and descends.
     """
-    import sitl
+    import sitl  # noqa: PLC0415 - the numba-compiled simulator, loaded only when something is flown or timed
 
     n = len(mission)
     yaw = np.asarray(mission.yaw, float)
@@ -93,7 +93,7 @@ def flightplan_waypoints(fp, scene=None, acceptance: float = 0.3):
     MissionFileError
         No waypoints, or no speed anywhere (neither DO_CHANGE_SPEED nor a scene).
     """
-    import sitl
+    import sitl  # noqa: PLC0415 - the numba-compiled simulator, loaded only when something is flown or timed
 
     if len(fp.positions) == 0:
         raise MissionFileError("mission file: no NAV_WAYPOINT items to fly")
@@ -149,7 +149,7 @@ def fly_mission(mission, *, params=None, obstacles: ObstacleSet | None = None, p
     sitl.FlightResult
         With the smallest clearance to ``obstacles`` when given.
     """
-    import sitl
+    import sitl  # noqa: PLC0415 - the numba-compiled simulator, loaded only when something is flown or timed
 
     params = params or sitl.QuadrotorParams()
     wps = mission_waypoints(mission)
@@ -172,6 +172,6 @@ def check_clearance(result, clearance: float, fraction: float = SAFETY_FRACTION)
 
 def simulated_leg_times(legs, speed: float, acceptance: float, params=None) -> np.ndarray:
     """Simulated seconds of each polyline leg (``cost: simulated``): see :func:`sitl.leg_times`."""
-    import sitl
+    import sitl  # noqa: PLC0415 - the numba-compiled simulator, loaded only when something is flown or timed
 
     return sitl.leg_times(params or sitl.QuadrotorParams(), legs, speed, True, acceptance=acceptance)

@@ -33,6 +33,7 @@ from sitl import _kernel as K
 from sitl import _legs
 from sitl import px4 as _px4
 from sitl.params import QuadrotorParams
+from sitl.result import FlightResult
 
 __all__ = ["Waypoint", "Flight", "fly", "leg_times"]
 
@@ -357,8 +358,6 @@ def fly(params: QuadrotorParams, start, waypoints, speed: float, *, dt: float | 
     -------
     FlightResult
     """
-    from sitl.result import FlightResult
-
     fl_dt = params.dt if dt is None else dt
     every = max(1, int(round(record_dt / fl_dt)))
     flight = Flight(params, start, waypoints, speed, dt, yaw_deg=yaw_deg, record_every=every)

@@ -127,3 +127,18 @@ def test_no_function_over_60_lines():
             if n > MAX_FUNCTION_LINES and not _is_numba_kernel(fn) and key not in FUNCTION_EXEMPT:
                 long[key] = n
     assert long == {}
+
+
+def test_function_level_first_party_imports_say_why():
+    """A first-party import inside a function is for a heavy or optional stack, with the reason on its line."""
+    bare = []
+    for module, path in MODULES.items():
+        lines = path.read_text().splitlines()
+        for fn in _functions(ast.parse(path.read_text(), str(path))):
+            for node in ast.walk(fn):
+                if not isinstance(node, (ast.Import, ast.ImportFrom)):
+                    continue
+                names = [a.name for a in node.names] if isinstance(node, ast.Import) else [_resolve(module, path, node)]
+                if any(_first_party(n, MODULES) for n in names) and "#" not in lines[node.lineno - 1]:
+                    bare.append(f"{module}:{node.lineno}")
+    assert sorted(set(bare)) == []

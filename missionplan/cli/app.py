@@ -12,6 +12,7 @@ from rich.console import Console
 from typer._click import exceptions as click_errors  # typer 0.2x vendors click: its exceptions live here
 
 from ..errors import MissionPlanError
+from .. import __version__
 
 __all__ = ["app", "stderr", "stdout", "fail_cleanly", "json_text"]
 
@@ -95,7 +96,6 @@ def json_text(obj, **kw) -> str:
 
 def version_callback(value: bool) -> None:
     if value:
-        from .. import __version__
 
         typer.echo(f"missionplan {__version__}")
         raise typer.Exit()

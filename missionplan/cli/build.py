@@ -18,6 +18,12 @@ from ..sorties.files import remove_stale_sorties, write_sorties
 from ..view import view_format, write_view
 from .app import app, fail_cleanly, json_text, stderr, stdout
 from .progress import build_progress
+from ..verify.mesh import certify_missions, mesh_report
+from ..mission import from_plan
+from ..planning.planner import plan
+from ..report import plan_report
+from ..sorties.plan import plan_sorties, sortie_rows
+from ..verify.certify import certify_mission
 
 
 class Method(str, Enum):
@@ -29,7 +35,6 @@ def _mesh_rows(scene, missions):
     """The report's rows of each mesh (certified nearest leg over all missions); ``None`` without meshes."""
     if not scene.meshes:
         return None
-    from ..verify.mesh import certify_missions, mesh_report
 
     return mesh_report(scene, certify_missions(missions, scene))
 
@@ -64,13 +69,6 @@ def build(
     Every leg is certified clear by an independent check (python-fcl)
     before anything is written; a leg too near an obstacle is exit 1.
     """
-    # The planning stack loads numba-compiled kernels (about 3 s): imported when the command runs, so --help stays fast.
-    from ..mission import from_plan  # noqa: PLC0415 - see above
-    from ..planning.planner import plan  # noqa: PLC0415 - see above
-    from ..report import plan_report  # noqa: PLC0415 - see above
-    from ..sorties.plan import plan_sorties, sortie_rows  # noqa: PLC0415 - see above
-    from ..verify.certify import certify_mission  # noqa: PLC0415 - see above
-
     with fail_cleanly():
         if autopilot is not None:
             check_autopilot(autopilot)

@@ -9,6 +9,9 @@ import typer
 
 from ..errors import MissionFileError
 from .app import app, fail_cleanly, stdout, json_text
+from ..verify.check import check_mission, read_plan_fence
+from ..export.read import load_flight_plan
+from ..scene import load_scene
 
 __all__ = ["check"]
 
@@ -23,9 +26,6 @@ def check(
 
     Exit status: 0 when every check passes, 1 when one fails, 2 on bad input.
     """
-    from ..verify.check import check_mission, read_plan_fence
-    from ..export.read import load_flight_plan
-    from ..scene import load_scene
 
     with fail_cleanly():
         sc = load_scene(scene)

@@ -10,6 +10,12 @@ import typer
 
 from ..errors import MissionFileError, SceneError
 from .app import app, fail_cleanly, stdout
+from ..coverage import measure
+from ..coverage.stops import camera_stops
+from ..export.read import load_flight_plan
+from ..scene import load_scene
+from ..view import view_format
+from ..view.heat import write_heat
 
 __all__ = ["coverage"]
 
@@ -26,14 +32,9 @@ def coverage(
     Stops are the waypoints that hold or match a scene point; each looks along
     its waypoint yaw, at the pitch of the gimbal item before it.
     """
-    from ..coverage import measure
-    from ..coverage.stops import camera_stops
-    from ..export.read import load_flight_plan
-    from ..scene import load_scene
 
     with fail_cleanly():
         if view is not None:
-            from ..view import view_format
 
             view_format(view)
         sc = load_scene(scene)
@@ -47,7 +48,6 @@ def coverage(
         pos, yaw, pitch = camera_stops(load_flight_plan(mission, origin=sc.origin), sc)
         result = measure(sc, pos, yaw, pitch)
         if view is not None:
-            from ..view.heat import write_heat
 
             write_heat(view, result, pos, yaw, pitch)
     if json_out:

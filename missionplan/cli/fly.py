@@ -27,6 +27,14 @@ from ..atomic import check_output_path
 from ..errors import MissionFileError, MissionPlanError
 from ..simulate import SAFETY_FRACTION, check_clearance, model_params, obstacle_distance
 from .app import app, fail_cleanly, is_tty, json_text, stderr, stdout
+from ..simulate import flightplan_waypoints, mission_waypoints
+from ..scene import load_scene
+from ..export.read import load_flight_plan
+from ..mission import from_plan
+from ..planning.planner import plan
+from .fly_mavlink import fly_mavlink
+from ..export.qgc_plan import write_qgc_plan
+from ..atomic import write_atomic
 
 __all__ = ["fly"]
 
@@ -40,19 +48,14 @@ def _check_output(path: Path | None, option: str) -> None:
 
 def _inputs(path: Path, scene_path: Path | None):
     """``(scene or None, start, waypoints, speed, label)`` from a scene or a mission file."""
-    from ..simulate import flightplan_waypoints, mission_waypoints
-    from ..scene import load_scene
 
     if path.suffix.lower() in _SCENE_SUFFIXES:
         if scene_path is not None:
             raise MissionFileError(f"--scene {scene_path}: not needed when MISSION is a scene ({path})")
-        from ..mission import from_plan
-        from ..planning.planner import plan
 
         scene = load_scene(path)
         mission = from_plan(plan(scene))
         return scene, mission.start, mission_waypoints(mission), float(mission.speed), f"{path.name} (planned)"
-    from ..export.read import load_flight_plan
 
     scene = load_scene(scene_path) if scene_path is not None else None
     fp = load_flight_plan(path, origin=scene.origin if scene is not None else None)
@@ -172,17 +175,12 @@ def _fly_mavlink(mission: Path, scene: Path | None, is_scene: bool, connect, sit
     """Hand a MAVLink flight to fly_mavlink; a scene is planned first into a temporary .plan."""
     import tempfile
 
-    from .fly_mavlink import fly_mavlink
 
     if not is_scene:
         fly_mavlink(mission, scene, connect, sitl, speedup, json_out, model, **kw)
         return
     if scene is not None:
         raise MissionFileError(f"--scene {scene}: not needed when MISSION is a scene ({mission})")
-    from ..export.qgc_plan import write_qgc_plan
-    from ..mission import from_plan
-    from ..planning.planner import plan
-    from ..scene import load_scene
 
     with tempfile.TemporaryDirectory(prefix="missionplan-fly-") as tmp:
         plan_path = write_qgc_plan(from_plan(plan(load_scene(mission))), Path(tmp) / f"{mission.stem}.plan")
@@ -190,7 +188,7 @@ def _fly_mavlink(mission: Path, scene: Path | None, is_scene: bool, connect, sit
 
 
 def _run(params, start, wps, speed, dist, show: bool):
-    import sitl as sim
+    import sitl as sim  # noqa: PLC0415 - the numba-compiled simulator, loaded only to fly
 
     if not show:
         return sim.fly(params, start, wps, speed, obstacles=dist)
@@ -207,9 +205,8 @@ def _run(params, start, wps, speed, dist, show: bool):
 
 
 def _write_outputs(result, wps, trajectory: Path | None, plot: Path | None, label: str) -> None:
-    import sitl as sim
+    import sitl as sim  # noqa: PLC0415 - the numba-compiled simulator, loaded only to fly
 
-    from ..atomic import write_atomic
 
     if trajectory is not None:
         write_atomic(trajectory, sim.trajectory_csv(result))

@@ -16,6 +16,14 @@ from pathlib import Path
 
 from ..errors import MissionFileError, SafetyError
 from .app import is_tty, stderr, stdout
+from ..export.read import load_flight_plan
+from ..export.qgc_plan import write_qgc_plan
+from ..mission import Mission
+from ..planning.planner import plan
+from ..scene import load_scene
+from ..mavlink.vehicle import MavlinkVehicle
+from ..export.qgc_plan import read_qgc_plan
+from ..simulate import model_params
 
 __all__ = ["fly_mavlink", "estimate_flight_s"]
 
@@ -24,7 +32,6 @@ def estimate_flight_s(path: Path) -> float:
     """Rough simulated seconds a mission file takes: path length at its speed, plus holds and climbs."""
     import numpy as np
 
-    from ..export.read import load_flight_plan
 
     fp = load_flight_plan(path)
     pts = [fp.start]
@@ -49,10 +56,6 @@ def _mission_file(mission: Path | None, scene: Path | None, tmp: Path) -> Path:
         return mission
     if scene is None:
         raise MissionFileError("fly: give a MISSION.plan (or a scene to plan one)")
-    from ..export.qgc_plan import write_qgc_plan
-    from ..mission import Mission
-    from ..planning.planner import plan
-    from ..scene import load_scene
 
     from_plan = getattr(Mission, "from_plan", None)
     if from_plan is None:
@@ -64,19 +67,15 @@ def _mission_file(mission: Path | None, scene: Path | None, tmp: Path) -> Path:
 
 def _start_sitl(scene: Path | None, plan_path: Path, speedup: float, model: str | None):
     """The built-in vehicle on a thread, sending to a free loopback port; returns (vehicle, stop, url)."""
-    from ..mavlink.vehicle import MavlinkVehicle
 
-    from ..export.qgc_plan import read_qgc_plan
 
     loaded = None
     home = None
     if scene is not None:
-        from ..scene import load_scene
 
         loaded = load_scene(scene)
     else:
         home, _ = read_qgc_plan(plan_path)
-    from ..simulate import model_params
 
     params = model_params(model, loaded)
     port = _free_udp_port()
@@ -107,7 +106,7 @@ def fly_mavlink(mission: Path | None, scene: Path | None, connect: str | None, s
         not end landed (SafetyError, exit 1). The CLI's ``fail_cleanly``
         turns these into one line.
     """
-    from ..mavlink.client import VehicleLink, fly_mission, report_json
+    from ..mavlink.client import VehicleLink, fly_mission, report_json  # noqa: PLC0415 - MAVSDK, loaded only by commands that talk to a vehicle
 
     if (connect is None) == (not sitl):
         raise MissionFileError("fly: give either --connect URL or --sitl --mavlink")

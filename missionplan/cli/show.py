@@ -8,6 +8,13 @@ from typing import Annotated, Optional
 import typer
 
 from .app import app, fail_cleanly, is_tty, stderr, stdout
+from ..errors import MissionFileError
+from ..export.read import load_flight_plan
+from ..view import check_mission
+from ..scene import load_scene
+from ..view import view_format, write_view
+from ..planning.planner import plan as make_plan
+from ..mission import from_plan
 
 __all__ = ["show", "load_mission_for"]
 
@@ -22,9 +29,6 @@ def load_mission_for(scene, path: Path):
         or the mission does not belong to the scene (see
         :func:`missionplan.view.check_mission`).
     """
-    from ..errors import MissionFileError
-    from ..export.read import load_flight_plan
-    from ..view import check_mission
 
     if scene.origin is None:
         raise MissionFileError(f"{path}: scene {scene.name!r} has no origin, so a geodetic mission file cannot be placed in it")
@@ -53,8 +57,6 @@ def show(
     obstacle is drawn by its original triangles; --parts adds its convex parts.
     """
     with fail_cleanly():
-        from ..scene import load_scene
-        from ..view import view_format, write_view
 
         view_format(output)  # refuse a bad suffix before any work
         scene = load_scene(scene_path)
@@ -62,7 +64,6 @@ def show(
         if mission_path is not None:
             mission = load_mission_for(scene, mission_path)
         else:
-            from ..planning.planner import plan as make_plan
 
             say = (lambda msg: stderr.print(msg, markup=False, style="dim")) if is_tty() else None
             plan = make_plan(scene, observer=say)
@@ -73,9 +74,5 @@ def show(
 
 
 def _mission_of(plan):
-    """The Mission of a plan when ``mission.from_plan`` exists, else None (the plan's path is drawn)."""
-    try:
-        from ..mission import from_plan
-    except ImportError:
-        return None
+    """The Mission of the plan (what ``build`` would write)."""
     return from_plan(plan)

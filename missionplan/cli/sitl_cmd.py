@@ -9,6 +9,11 @@ import typer
 
 from ..errors import MissionPlanError, SceneError
 from .app import app, fail_cleanly, stderr, stdout, json_text
+from ..export.dialects import check_autopilot
+from ..mavlink.vehicle import DEFAULT_OUTS, MavlinkVehicle
+from ..simulate import model_params
+from ..scene import load_scene
+from ..mavlink.arducopter import ArduCopterVehicle
 
 __all__ = ["sitl", "parse_home"]
 
@@ -51,7 +56,6 @@ def sitl(
     reaches it exactly as it would reach PX4.
     """
     with fail_cleanly():
-        from ..export.dialects import check_autopilot
 
         check_autopilot(autopilot)
         vehicle, flight = _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_landing,
@@ -65,21 +69,18 @@ def sitl(
 
 
 def _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_landing, autopilot="px4"):
-    from ..mavlink.vehicle import DEFAULT_OUTS, MavlinkVehicle
 
     if (scene is None) == (home is None):
         raise SceneError("--scene/--home", "give exactly one of --scene SCENE.yaml or --home LAT,LON,ALT")
     loaded = None
     where = None
     if scene is not None:
-        from ..scene import load_scene
 
         loaded = load_scene(scene)
         if loaded.origin is None:
             raise SceneError("origin", "the scene needs an origin to place the vehicle on the Earth")
     else:
         where = parse_home(home)
-    from ..simulate import model_params
 
     params = model_params(model, loaded)
     flight = {"end": False, "record": {"reached": [], "statustext": []}}
@@ -102,7 +103,6 @@ def _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_l
         kw = dict(home=where, scene=loaded, outs=tuple(out) if out else DEFAULT_OUTS, speedup=speedup,
                   bind_host=bind, params=params, on_event=on_event)
         if autopilot == "ardupilot":
-            from ..mavlink.arducopter import ArduCopterVehicle
 
             vehicle = ArduCopterVehicle(**kw)
         else:

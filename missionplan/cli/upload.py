@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from .app import app, fail_cleanly, stderr, stdout
+from ..mavlink.dialect import check_dialect, plan_autopilot, system_autopilot
 
 __all__ = ["upload"]
 
@@ -26,8 +27,7 @@ def upload(
                                         "heartbeat) is not the one the mission was written for.")] = False,
 ) -> None:
     """Upload MISSION to a MAVLink vehicle through MAVSDK, download it back and compare item by item."""
-    from ..mavlink.client import VehicleLink, report_json, upload_mission
-    from ..mavlink.dialect import check_dialect, plan_autopilot, system_autopilot
+    from ..mavlink.client import VehicleLink, report_json, upload_mission  # noqa: PLC0415 - MAVSDK, loaded only by commands that talk to a vehicle
 
     with fail_cleanly():
         with VehicleLink(connect, timeout=timeout) as link:

@@ -272,7 +272,7 @@ def relocate(M: csr_matrix, selected: np.ndarray, area: np.ndarray, min_views: i
     ``|prev - c| + |c - next|`` smallest; the goal keeps holding throughout.
     Returns the cameras in that tour order.
     """
-    from ..planning.tour import lkh_euclidean  # the tour module (elkai) only here
+    from ..planning.tour import lkh_euclidean  # noqa: PLC0415 - a package cycle otherwise: planning/__init__ -> planner -> coverage
 
     if len(selected) < 3:
         return np.asarray(selected, int)

@@ -15,6 +15,8 @@ import numpy as np
 
 from ..errors import ExportError
 from ..geometry.geodesy import enu_to_geodetic
+from ..verify.legs import fcl_leg_distances
+from ..geometry.geodesy import geodetic_to_enu
 
 __all__ = ["DjiDrone", "DJI_DRONES", "DjiLimits", "DJI_LIMITS", "WaylinePoint", "dji_drone",
            "wayline_points", "check_dji_limits", "security_height"]
@@ -140,7 +142,6 @@ def security_height(mission, scene=None, limits: DjiLimits = DJI_LIMITS) -> floa
         raise ExportError(f"takeoff_height: {h:g} m is below DJI takeOffSecurityHeight minimum {lo:g} m "
                           "and no scene was given to check the higher climb")
     if scene.obstacles:
-        from ..verify.legs import fcl_leg_distances
 
         start = np.asarray(mission.start, float)
         climb = np.vstack([start, start + [0.0, 0.0, lo]])
@@ -169,7 +170,6 @@ def check_dji_limits(points: list[WaylinePoint], limits: DjiLimits = DJI_LIMITS)
         bad = float(h.min() if h.min() < limits.min_height else h.max())
         raise ExportError(f"waypoint height: {bad:g} m above take-off is outside DJI's range "
                           f"[{limits.min_height:g}, {limits.max_height:g}] m")
-    from ..geometry.geodesy import geodetic_to_enu
 
     ref = (points[0].lat, points[0].lon, points[0].ellipsoid_height)
     xyz = geodetic_to_enu([p.lat for p in points], [p.lon for p in points],

@@ -31,6 +31,8 @@ from .items import (
     NAV_WAYPOINT,
     MavItem,
 )
+from .qgc_plan import read_qgc_plan
+from .qgc_wpl import read_qgc_wpl
 
 __all__ = ["FlightPlan", "waypoints_from_items", "read_mission_file", "load_flight_plan"]
 
@@ -281,8 +283,6 @@ def read_mission_file(path) -> tuple[tuple[float, float, float], list[MavItem]]:
     MissionFileError
         Unknown suffix, or the file is malformed (see the format's reader).
     """
-    from .qgc_plan import read_qgc_plan
-    from .qgc_wpl import read_qgc_wpl
 
     path = Path(path)
     suffix = path.suffix.lower()

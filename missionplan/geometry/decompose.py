@@ -42,6 +42,7 @@ import numpy as np
 from scipy.spatial import HalfspaceIntersection, QhullError
 
 from .polytope import Polytope, from_vertices
+from .shell import shell_parts
 
 __all__ = ["Decomposition", "decompose", "cache_folder", "containment_margin", "enlarge", "VERSION",
            "TARGET", "MAX_DEPTH", "SLACK", "REMESH_FACES"]
@@ -190,7 +191,6 @@ def _hull_volume(p: Polytope) -> float:
 def _make(mesh, concavity: float, preprocess: str) -> tuple[tuple, float]:
     """Parts (CoACD's, or a shell's slabs), enlarged by the proven margin."""
     if not mesh.watertight:
-        from .shell import shell_parts
 
         hulls = shell_parts(mesh)
     else:

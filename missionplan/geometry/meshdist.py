@@ -27,6 +27,7 @@ import weakref
 import numpy as np
 
 from .polytope import _point_segment, segment_segment_distance
+from .fclshapes import fcl_segment
 
 __all__ = ["TriangleIndex", "triangle_index", "point_triangle_distance", "segment_triangle_distance"]
 
@@ -127,7 +128,6 @@ class TriangleIndex:
         Segments fcl finds nearer than ``exact_below`` metres are measured
         exactly against the triangles near them.
         """
-        from .fclshapes import fcl_segment
 
         p = np.asarray(p, float).reshape(-1, 3)
         q = np.asarray(q, float).reshape(-1, 3)

@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from .core import path_yaw
 
 __all__ = [
     "ACCEL",
@@ -205,7 +206,7 @@ def _turns(yaw, n: int) -> np.ndarray:
 def _px4_segments(p, rest, acc, speed) -> np.ndarray:
     """Seconds of each segment ``p[k] -> p[k + 1]`` as the PX4 model's reference flies it."""
     import sitl  # the simulator's own trajectory planner, so the estimate and the flight agree
-    from sitl import px4
+    from sitl import px4  # noqa: PLC0415 - numba-compiled PX4 trajectory model, loaded for vehicle.model px4 only
 
     P = sitl.QuadrotorParams.preset("px4").packed()
     return px4.timeline(np.ascontiguousarray(p[1:]), rest[1:].astype(np.int64), np.full(len(p) - 1, acc),
@@ -334,7 +335,6 @@ def polyline_yaw(mission) -> np.ndarray:
 
 def path_headings(scene, path, path_point) -> np.ndarray:
     """Heading at every vertex of ``path`` (the first faces like the second: the take-off)."""
-    from .core import path_yaw  # the mission's own headings (core imports this module's users, not this module)
 
     y = path_yaw(scene, path, path_point)
     return np.r_[y[0] if len(y) else np.nan, y]

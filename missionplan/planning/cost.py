@@ -35,6 +35,9 @@ import numpy as np
 
 from ..mission.estimate import ACCEL, rest_to_rest_time
 from .paths import walk_predecessors
+from ..simulate import model_params, simulated_leg_times
+from .paths import polyline_length
+from .paths import smooth_chains
 
 __all__ = ["zone_weights", "global_weights", "simulated_zone_legs", "alternative_chains", "leg_accel",
            "ALTERNATIVES", "CORRIDOR_FRACTION", "MAX_STRETCH"]
@@ -114,8 +117,6 @@ def global_weights(scene, lengths: np.ndarray) -> np.ndarray:
 
 def _simulate(scene, polylines) -> np.ndarray:
     """Simulated seconds (plus hold) of each polyline from rest to a stop; NaN -> trapezoid time."""
-    from ..simulate import model_params, simulated_leg_times
-    from .paths import polyline_length
 
     v = scene.vehicle
     if not polylines:
@@ -206,7 +207,6 @@ def simulated_zone_legs(scene, roadmap, legs):
     rank : (t, t) int
         Which path won: 0 the shortest, 1 and 2 the alternatives.
     """
-    from .paths import polyline_length, smooth_chains
 
     n = len(legs.length)
     pairs = sorted(legs.polylines)

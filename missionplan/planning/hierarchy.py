@@ -29,6 +29,7 @@ from .nearpaths import CHUNK_BYTES, check_memory, near_closure
 from .paths import shortest_path_closure
 from .stages import Clock, connected_roadmap, scene_region, smoothed_legs
 from .tour import closed_tour, hamiltonian_path
+from .cost import simulated_zone_legs
 
 __all__ = ["ZoneResult", "plan_zone", "zone_stage", "global_stage", "visiting_order", "ring_path", "Weights",
            "REFINE_WINDOW", "NEAR_RADII"]
@@ -72,7 +73,6 @@ def plan_zone(scene, zone, seed, solver=None) -> ZoneResult:
                            obstacles=obstacles)
     legs = smoothed_legs(scene, rm, clock, obstacles=obstacles)
     if scene.planner.cost == "simulated":
-        from .cost import simulated_zone_legs
 
         # Section 3.2: the fastest of three simulated paths per pair becomes
         # the zone's leg; its simulated time is the weight.

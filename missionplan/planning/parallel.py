@@ -21,6 +21,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+from ..errors import MissionPlanError
 
 __all__ = ["zone_runner", "default_workers", "PARALLEL_FROM"]
 
@@ -104,7 +105,6 @@ def _dask_map(address, fn, scene, jobs, tick):
     try:
         from distributed import Client, as_completed  # optional extra missionplan[dask]
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        from ..errors import MissionPlanError
 
         raise MissionPlanError(f"--scheduler {address}: needs dask distributed (pip install 'missionplan[dask]')") from exc
     client = Client(address)

@@ -12,6 +12,8 @@ from .legs import Legs
 from .paths import chain, polyline_length, shortest_path_closure, smooth_chains
 from .roadmap import build_roadmap, sample_free_points
 from .zones import region_padding
+from .nearpaths import check_memory
+from .roadmap import EDGE_CHUNK, candidate_estimate
 
 __all__ = ["Clock", "connected_roadmap", "smoothed_legs", "scene_region", "DENSIFY_ROUNDS"]
 
@@ -99,8 +101,6 @@ BYTES_PER_CANDIDATE = 96.0
 def _check_roadmap_memory(nodes, radius, knob, label) -> None:
     if len(nodes) < CHECK_FROM:
         return
-    from .nearpaths import check_memory
-    from .roadmap import EDGE_CHUNK, candidate_estimate
 
     need = BYTES_PER_CANDIDATE * candidate_estimate(nodes, radius) + 400.0 * EDGE_CHUNK
     check_memory(need, f"roadmap {label!r} ({len(nodes)} nodes, its candidate edges)", knob)

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import SafetyError
 from .legs import leg_clearances
+from .mesh import mesh_measure
 
 __all__ = ["CERTIFY_TOLERANCE", "MEASURES", "Measure", "leg_distances", "certify_polyline", "certify_mission"]
 
@@ -43,7 +44,6 @@ def _convex_obstacles(polyline: np.ndarray, scene) -> tuple[np.ndarray, list]:
 
 def _mesh_obstacles(polyline: np.ndarray, scene) -> tuple[np.ndarray, list]:
     """Distances to the original triangles of the scene's mesh obstacles (:mod:`missionplan.verify.mesh`)."""
-    from .mesh import mesh_measure
 
     return mesh_measure(polyline, scene)
 

@@ -49,6 +49,11 @@ from ..export.items import item_stops
 from .certify import leg_distances  # every measure build certifies with: convex obstacles, mesh triangles
 from .legs import leg_clearances
 from ..mission.estimate import estimate_flight_time, mission_item_count, polyline_yaw
+from ..export.items import mission_items
+from ..scene import Origin
+from ..geometry.geodesy import geodetic_to_enu
+from ..mission import Mission
+from ..export.fence import mission_fence
 
 __all__ = ["CheckRow", "CheckReport", "check_mission", "read_plan_fence", "leg_clearances", "TOLERANCE", "FENCE_STEP"]
 
@@ -135,8 +140,6 @@ class _Flown:
 
 
 def _from_mission(m, scene) -> _Flown:
-    from ..export.items import mission_items
-    from ..scene import Origin
 
     start = np.asarray(m.start, float)
     top = np.asarray(m.takeoff_point, float)
@@ -245,7 +248,6 @@ def read_plan_fence(path) -> dict | None:
 
 def _fence_polygons(fence, scene) -> list:
     """``[(inclusion, (v, 2) local ENU metres)]`` of a fence dict (ours or `read_plan_fence`'s)."""
-    from ..geometry.geodesy import geodetic_to_enu
 
     if fence is None:
         return []
@@ -351,12 +353,10 @@ def check_mission(mission, scene, *, fence: dict | None = None, tolerance: float
         Rows ``clearance``, ``fence``, ``altitude``, ``items``,
         ``flight time``, ``landing``, ``no RTL``.
     """
-    from ..mission import Mission
 
     is_mission = isinstance(mission, Mission)
     f = _from_mission(mission, scene) if is_mission else _from_flight_plan(mission, scene)
     if is_mission and fence is None and scene.geofence is not None and scene.origin is not None:
-        from ..export.fence import mission_fence
 
         fence = mission_fence(mission, scene)
     rows = []

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SafetyError
+from ..geometry.meshdist import triangle_index
 
 __all__ = ["MeshCertificate", "mesh_leg_distances", "mesh_measure", "certify_polyline", "certify_missions",
            "mesh_report", "EXACT_MARGIN"]
@@ -47,7 +48,6 @@ class MeshCertificate:
 
 
 def _indexes(scene) -> list:
-    from ..geometry.meshdist import triangle_index
 
     return [triangle_index(m) for m in scene.meshes]
 

@@ -16,6 +16,9 @@ python-fcl (:mod:`missionplan.verify.legs`), independently of the planner.
 from __future__ import annotations
 
 import numpy as np
+from ..scene import parse_scene
+from ..geometry.polytope import closest_points
+from .legs import fcl_leg_distances
 
 __all__ = ["KINDS", "random_scene", "leg_violations"]
 
@@ -68,7 +71,6 @@ def random_scene(rng: np.random.Generator, *, n_obstacles: int = 3, n_points: in
     the points sit ``clearance + 0.01`` m from an obstacle's nearest surface
     point, the rest are free. Planner counts are small (a test scene).
     """
-    from ..scene import parse_scene
 
     c = float(rng.uniform(0.3, 0.9))
     obstacles = []
@@ -104,7 +106,6 @@ def random_scene(rng: np.random.Generator, *, n_obstacles: int = 3, n_points: in
 
 def _nearest(sc, p) -> tuple[float, np.ndarray]:
     """Distance from ``p`` to the nearest obstacle and the nearest point on it (planner geometry)."""
-    from ..geometry.polytope import closest_points
 
     best, where = np.inf, p
     for o in sc.obstacles:
@@ -116,7 +117,6 @@ def _nearest(sc, p) -> tuple[float, np.ndarray]:
 
 def leg_violations(mission, scene, tol: float = 1e-6) -> list[tuple[int, float, str]]:
     """Legs of ``mission`` nearer an obstacle than ``clearance - tol``, by python-fcl: ``(leg, metres, name)``."""
-    from .legs import fcl_leg_distances
 
     if not scene.obstacles:
         return []

@@ -12,6 +12,8 @@ from pathlib import Path
 from ..atomic import write_atomic
 from ..errors import ExportError
 from .layers import EXTENT_MARGIN, HOME_TOLERANCE, ROADMAP_EDGE_BUDGET, ViewData, check_mission, view_data
+from .html import html_page
+from .png import DEFAULT_DPI, png_bytes
 
 __all__ = [
     "write_view",
@@ -84,11 +86,9 @@ def write_view(path, scene, plan=None, mission=None, *, width: int | None = None
         if value is not None and not (isinstance(value, int) and 0 < value <= 20_000):
             raise ExportError(f"{name}: must be a whole number of pixels in 1..20000 (got {value!r})")
     if fmt == "html":
-        from .html import html_page
 
         data: str | bytes = html_page(scene, plan, mission, width=width, height=height, parts=parts)
     else:
-        from .png import DEFAULT_DPI, png_bytes
 
         data = png_bytes(scene, plan, mission, width=width, height=height, dpi=dpi or DEFAULT_DPI, parts=parts)
     return write_atomic(path, data)

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..atomic import write_atomic
 from . import view_format
+from ..coverage.visibility import camera_axes
 
 __all__ = ["write_heat", "heat_layers"]
 
@@ -22,7 +23,6 @@ _AXIS_LENGTH = 1.0  # metres of the drawn view axis
 
 def heat_layers(result, positions=None, yaw=None, pitch=None) -> dict:
     """What the heat view draws, as arrays: samples by class, view counts, stops and their view axes."""
-    from ..coverage.visibility import camera_axes
 
     prep = result.prepared
     pts = prep.samples.points
