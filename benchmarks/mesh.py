@@ -4,7 +4,7 @@ Cases (all in a private ``XDG_CACHE_HOME``, so the user's cache is untouched):
 
 1. ``torus-50k``: a closed torus of 50,000 faces (R 10 m, r 3 m; binary
    STL), 8 inspection points through and around its hole. Decomposition
-   from scratch (``build --no-cache``): seconds, parts, margin. Then the
+   from scratch (a cold cache, as ``build --no-cache``): seconds, parts, margin. Then the
    build (load, plan, mission, certification; no file written) with the
    cache warm, against the same scene given as its convex parts
    (``vertices`` obstacles, no mesh): the issue's target is cached <= parts + 1 s.
@@ -79,9 +79,8 @@ def torus_case(repeat: int) -> list[dict]:
     raw = torus_scene(folder)
     src = str(folder / "scene.yaml")
     t0 = time.perf_counter()
-    first = parse_scene(raw, source=src, mesh_cache=False)
+    first = parse_scene(raw, source=src)  # the private cache is cold: decomposes, then fills it
     decompose = time.perf_counter() - t0
-    parse_scene(raw, source=src)  # fills the cache
     f = first.mesh_fields[0]
     cached = [build(lambda: parse_scene(raw, source=src)) for _ in range(repeat)]
     parts_raw = as_parts(raw, cached[0][3])
@@ -97,9 +96,8 @@ def torus_case(repeat: int) -> list[dict]:
 def shipped_case(name: str, repeat: int) -> dict:
     path = ROOT / "missions" / f"{name}.yaml"
     t0 = time.perf_counter()
-    first = load_scene(path, mesh_cache=False)
+    first = load_scene(path)  # the private cache is cold: decomposes, then fills it
     decompose = time.perf_counter() - t0
-    load_scene(path)  # fills the cache
     f = first.mesh_fields[0]
     runs = [build(lambda: load_scene(path)) for _ in range(repeat)]
     return {"case": name, "faces": len(f.source.faces), "parts": len(f.decomposition.parts),
