@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from missionplan.planning.bound import held_karp_bound
-from missionplan.planning.tour import brute_force, lkh_euclidean
+from missionplan.tsp import brute_force, lkh_euclidean
 
 
 def _length(p, tour):

@@ -1,7 +1,9 @@
 """The house rules, read from the source with the AST (issue 9).
 
 * No import cycle between first-party modules, counting imports inside
-  function bodies; ``sitl`` imports nothing from ``missionplan``.
+  function bodies and the package ``__init__`` modules an import runs
+  (``import a.b.c`` runs ``a/__init__`` and ``a/b/__init__``); ``sitl``
+  imports nothing from ``missionplan``.
 * No module over 500 lines, no function over 60 lines; numba kernels (a
   ``@njit`` / ``@jit`` decorator) are exempt, and nothing else is.
 """
@@ -67,9 +69,24 @@ def import_graph(modules: dict | None = None) -> nx.DiGraph:
                 targets = [f"{base}.{a.name}" for a in node.names] + [base]
             for t in targets:
                 dep = _first_party(t, modules)
-                if dep is not None and dep != module and not module.startswith(dep + "."):
-                    g.add_edge(module, dep)
+                for d in _with_parents(dep, modules):
+                    if d != module and not module.startswith(d + "."):
+                        g.add_edge(module, d)
     return g
+
+
+def _with_parents(dep: str | None, modules: dict) -> list[str]:
+    """``dep`` and the packages above it: importing ``a.b.c`` runs ``a/__init__`` and ``a/b/__init__`` first.
+
+    Edges to the importer's own parent packages are left out by the caller:
+    those are already initialised (or initialising) when the importer runs.
+    """
+    out = []
+    while dep:
+        if dep in modules:
+            out.append(dep)
+        dep = dep.rpartition(".")[0]
+    return out
 
 
 def test_sitl_imports_nothing_from_missionplan():
@@ -96,6 +113,20 @@ def test_the_checker_sees_a_cycle_through_a_function_body(tmp_path):
     real = import_graph()
     assert real.has_edge("missionplan.cli.build", "missionplan.planning.planner")  # imported inside build()
     assert real.number_of_edges() > 100
+
+
+def test_the_checker_sees_a_cycle_through_a_parent_package_init(tmp_path):
+    """Importing ``pkg.x.leaf`` runs ``pkg/x/__init__``, whose imports close the cycle."""
+    (tmp_path / "pkg" / "x").mkdir(parents=True)
+    (tmp_path / "pkg" / "__init__.py").write_text("")
+    (tmp_path / "pkg" / "x" / "__init__.py").write_text("from .heavy import h\n")
+    (tmp_path / "pkg" / "x" / "heavy.py").write_text("from pkg.y import y\nh = 1\n")
+    (tmp_path / "pkg" / "x" / "leaf.py").write_text("leaf = 1\n")
+    (tmp_path / "pkg" / "y.py").write_text("from pkg.x.leaf import leaf\ny = leaf\n")
+    g = import_graph(_modules(tmp_path, ("pkg",)))
+    assert g.has_edge("pkg.y", "pkg.x") and g.has_edge("pkg.y", "pkg.x.leaf")
+    assert not g.has_edge("pkg.x.heavy", "pkg.x")  # its own package: already running when heavy is imported
+    assert [sorted(c) for c in nx.simple_cycles(g)] == [["pkg.x", "pkg.x.heavy", "pkg.y"]]
 
 
 def _functions(tree: ast.AST):

@@ -1,4 +1,4 @@
-"""tour.py: dummy-node Hamiltonian paths and forced-edge tours against enumeration."""
+"""missionplan.tsp: dummy-node Hamiltonian paths and forced-edge tours against enumeration."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from missionplan.planning.tour import brute_force, closed_tour, hamiltonian_path, integer_weights, lkh, tour_length
+from missionplan.tsp import brute_force, closed_tour, hamiltonian_path, integer_weights, lkh, tour_length
 
 
 def _sym(n, seed, integer=True):

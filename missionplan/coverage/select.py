@@ -34,6 +34,7 @@ import math
 import numpy as np
 from scipy.sparse import csr_matrix
 
+from ..tsp import lkh_euclidean
 from .visibility import _tangents, aim, free_positions
 
 __all__ = ["relocate", "exchange", "tiling_candidates", "seed_candidates", "visibility_matrix", "greedy_cover", "prune", "seed_spacing", "TOUR_SLACK"]
@@ -272,8 +273,6 @@ def relocate(M: csr_matrix, selected: np.ndarray, area: np.ndarray, min_views: i
     ``|prev - c| + |c - next|`` smallest; the goal keeps holding throughout.
     Returns the cameras in that tour order.
     """
-    from ..planning.tour import lkh_euclidean  # noqa: PLC0415 - a package cycle otherwise: planning/__init__ -> planner -> coverage
-
     if len(selected) < 3:
         return np.asarray(selected, int)
     csc = M.tocsc()

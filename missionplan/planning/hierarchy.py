@@ -28,7 +28,7 @@ from .legs import LegPlanner, Legs, RoadmapView, join
 from .nearpaths import CHUNK_BYTES, check_memory, near_closure
 from .paths import shortest_path_closure
 from .stages import Clock, connected_roadmap, scene_region, smoothed_legs
-from .tour import closed_tour, hamiltonian_path
+from ..tsp import closed_tour, hamiltonian_path
 from .cost import simulated_zone_legs
 
 __all__ = ["ZoneResult", "plan_zone", "zone_stage", "global_stage", "visiting_order", "ring_path", "Weights",

@@ -36,7 +36,7 @@ from .parallel import zone_runner
 from .paths import polyline_length, shortest_path_closure, tighten
 from .roadmap import sample_free_points
 from .stages import DENSIFY_ROUNDS, Clock, connected_roadmap, scene_region, smoothed_legs
-from .tour import closed_tour, lkh_euclidean
+from ..tsp import closed_tour, lkh_euclidean
 from .zones import Zone, partition
 
 __all__ = ["Plan", "Zone", "RoadmapView", "Legs", "LegPlanner", "plan", "euclidean_tour", "scene_region",
@@ -121,7 +121,7 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     ----------
     scene : Scene
     method : "hierarchical" (Algorithm 1) or "flat" (one roadmap, one TSP)
-    solver : TSP solver, see :mod:`missionplan.planning.tour` (default LKH via elkai)
+    solver : TSP solver, see :mod:`missionplan.tsp` (default LKH via elkai)
     observer : called with a short message at each stage (progress display)
     workers : processes planning the zones (1: in-process; None: the cores,
         in-process for small scenes); the plan is the same for any value

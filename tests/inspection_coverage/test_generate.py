@@ -161,7 +161,7 @@ def test_unreachable_goal_names_the_surfaces(monkeypatch, tmp_path, box_mapping)
 def test_relocation_shortens_the_straight_tour_and_keeps_the_goal(monkeypatch, make_scene):
     """The tour-aware step never lengthens the straight-line tour through the viewpoints, and the goal holds."""
     import missionplan.coverage.generate as G
-    from missionplan.planning.tour import lkh_euclidean
+    from missionplan.tsp import lkh_euclidean
 
     s = make_scene(obstacles=[{"name": "a", "box": {"min": [-2, -1, 0], "max": [2, 1, 5]}},
                               {"name": "b", "box": {"min": [6, -1, 0], "max": [8, 3, 4]}}])
