@@ -16,6 +16,14 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from yaml.composer import Composer
+from yaml.constructor import SafeConstructor
+from yaml.resolver import Resolver
+
+try:
+    from yaml._yaml import CParser as _FastParser  # libyaml's event parser; the composer stays ours (it counts)
+except ImportError:  # pragma: no cover - PyYAML without libyaml
+    _FastParser = None
 
 from .errors import SceneError
 
@@ -53,8 +61,8 @@ _MISSING = object()
 # ----------------------------------------------------------------------------
 
 
-class _SceneLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate keys, reads scalars as YAML 1.2 does, and bounds what it reads.
+class _Bounded:
+    """Mixin of the scene loader: refuses duplicate keys, reads scalars as YAML 1.2 does, and bounds what it reads.
 
     PyYAML follows YAML 1.1, where a float needs a dot (``1e3`` is a string),
     ``yes``/``no``/``on``/``off`` are booleans and ``0300`` is octal 192.
@@ -67,8 +75,7 @@ class _SceneLoader(yaml.SafeLoader):
     :data:`MAX_DIGITS` digits are refused before anything is built.
     """
 
-    def __init__(self, stream):
-        super().__init__(stream)
+    def _reset(self) -> None:
         self._depth = 0
         self._nodes = 0
         self._weights: dict = {}
@@ -135,6 +142,23 @@ class _SceneLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+if _FastParser is not None:
+    class _SceneLoader(_Bounded, Composer, _FastParser, SafeConstructor, Resolver):
+        """libyaml's parser (events in C, about ten times PyYAML's) under our counting composer."""
+
+        def __init__(self, stream):
+            _FastParser.__init__(self, stream)
+            Composer.__init__(self)
+            SafeConstructor.__init__(self)
+            Resolver.__init__(self)
+            self._reset()
+else:  # pragma: no cover - PyYAML built without libyaml
+    class _SceneLoader(_Bounded, yaml.SafeLoader):
+        def __init__(self, stream):
+            super().__init__(stream)
+            self._reset()
+
+
 class _DuplicateKey(Exception):
     pass
 
@@ -180,19 +204,24 @@ def read_yaml(path) -> object:
         size = p.stat().st_size
         if size > MAX_FILE_BYTES:
             raise SceneError(where, f"is larger than {MAX_FILE_BYTES // (1024 * 1024)} MiB", size)
-        raw = p.read_bytes()
+        fh = p.open("r", encoding="utf-8-sig", newline="")
     except FileNotFoundError:
         raise SceneError(where, "no such file") from None
     except PermissionError:
         raise SceneError(where, "cannot be read (permission denied)") from None
     except OSError as exc:
         raise SceneError(where, f"cannot be read ({exc.strerror or exc})") from None
+    # Read as a stream: PyYAML checks a whole string for unprintable characters before parsing (seconds for
+    # 50 MB), a stream chunk by chunk, so the limits above stop a huge file early.
     try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise SceneError(where, f"is not UTF-8 text (byte {exc.start})") from None
-    try:
-        return yaml.load(text, Loader=_SceneLoader)  # noqa: S506 - a SafeLoader subclass
+        with fh:
+            return yaml.load(fh, Loader=_SceneLoader)  # noqa: S506 - a SafeLoader subclass
+    except UnicodeDecodeError:
+        try:
+            p.read_bytes().decode("utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise SceneError(where, f"is not UTF-8 text (byte {exc.start})") from None
+        raise SceneError(where, "is not UTF-8 text") from None
     except (_DuplicateKey, _Refused) as exc:
         raise SceneError(where, str(exc)) from None
     except RecursionError:  # not reached with MAX_DEPTH; kept so that no input gives a traceback

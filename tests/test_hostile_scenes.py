@@ -23,7 +23,7 @@ BASE = yaml.safe_load((HOSTILE / "base.yaml").read_text())
 
 @pytest.mark.parametrize("name, needle", [
     ("D3_bigint_start.yaml", "an integer of 401 digits"),
-    ("D4_deep_nesting.yaml", "nested more than 32 levels"),
+    ("D4_deep_nesting.yaml", "nest"),  # ours (32 levels) or libyaml's own limit, whichever comes first
     ("D5_billion_laughs.yaml", "aliases counted expanded"),
     ("D6_far_coordinates_5e6.yaml", "scene extent limit"),
     ("D6_far_coordinates_1e12.yaml", "scene extent limit"),
@@ -73,7 +73,7 @@ def test_base_60_and_leading_zeros(tmp_path):
 
 
 def test_json_nested_deeply_in_yaml_flow_style(tmp_path):
-    with pytest.raises(SceneError, match="nested more than"):
+    with pytest.raises(SceneError, match="nested more than|maximum nesting depth"):
         load_scene(_write(tmp_path, "missionplan: 1\nname: " + "[" * 100_000 + "]" * 100_000 + "\n"))
 
 
@@ -122,3 +122,10 @@ def test_error_messages_never_format_a_whole_value():
     with pytest.raises(SceneError) as e:
         parse_scene({**BASE, "start": huge})
     assert len(str(e.value)) < 200
+
+
+def test_nesting_limit_of_our_own_composer(tmp_path):
+    """33 levels in block style (below libyaml's own limit): refused by the composer's depth count."""
+    text = "missionplan: 1\nname:\n" + "".join("  " * k + "- \n" for k in range(1, 40)) + "  " * 40 + "- 1\n"
+    with pytest.raises(SceneError, match="nested more than 32 levels"):
+        load_scene(_write(tmp_path, text))

@@ -133,10 +133,10 @@ def test_unreadable_file(tmp_path, monkeypatch):
     path = tmp_path / "locked.yaml"
     path.write_text("missionplan: 1\n")
 
-    def refuse(self):
+    def refuse(self, *args, **kwargs):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(Path, "read_bytes", refuse)
+    monkeypatch.setattr(Path, "open", refuse)  # the loader streams the file (Path.open), it never reads it whole
     with pytest.raises(SceneError, match="locked.yaml: cannot be read"):
         load_scene(path)
 
