@@ -60,3 +60,19 @@ def test_json_text_is_strict():
     text = json_text({"a": float("inf"), "b": [float("nan"), 1.5], "c": {"d": -float("inf")}})
     assert json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}")) == {
         "a": None, "b": [None, 1.5], "c": {"d": None}}
+
+
+def test_advice_names_the_radius_when_edges_are_too_short():
+    """edge_radius 1e-9: more samples cannot connect anything; the advice is the radius, not the count."""
+    from missionplan.errors import UnreachableError
+    from missionplan.planning import plan
+    from missionplan.scene import parse_scene
+
+    base = {"missionplan": 1, "start": [0, -5, 0], "ground": 0.0,
+            "obstacles": [{"box": {"min": [0, 0, 0], "max": [2, 2, 5]}}],
+            "inspection_points": [[3, 1, 2], [-1, 1, 3], [1, 3, 4]],
+            "planner": {"intermediate_points": 200, "global_intermediate_points": 200}}
+    for key, knob in (("edge_radius", "planner.edge_radius"), ("global_edge_radius", "planner.global_edge_radius")):
+        sc = parse_scene({**base, "planner": {**base["planner"], key: 1e-9}})
+        with pytest.raises(UnreachableError, match=f"raise {knob} "):
+            plan(sc)

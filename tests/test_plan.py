@@ -135,7 +135,7 @@ def test_too_small_edge_radius_names_points_and_knob():
     sc = parse_scene(m)
     with pytest.raises(UnreachableError) as err:
         plan(sc, method="hierarchical")
-    assert err.value.knob == "planner.intermediate_points"
+    assert err.value.knob == "planner.edge_radius"  # edges shorter than the sample spacing: the radius helps
     assert err.value.points and set(err.value.points) <= set(sc.point_names)
     assert all(name in str(err.value) for name in err.value.points)
 

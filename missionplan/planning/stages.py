@@ -89,7 +89,18 @@ def connected_roadmap(scene, label, terminals, names, lower, upper, n, radius, r
             more = max(n, 200) * (2**round_)
             drawn = np.vstack([drawn, sample_free_points(rng, lower, upper, more, obstacles, clearance)])
     clock.add("graph", t)
-    raise UnreachableError([names[i] for i in bad], knob, f"roadmap {label!r} after {DENSIFY_ROUNDS} densifications")
+    nodes = len(terminals) + len(samples)
+    spacing = float(np.prod(np.maximum(np.asarray(upper) - np.asarray(lower), 1e-9)) / nodes) ** (1.0 / 3.0)
+    detail = f"roadmap {label!r} after {DENSIFY_ROUNDS} densifications"
+    if radius < spacing:  # edges shorter than the samples' spacing: more samples cannot help, longer edges can
+        knob = _RADIUS_KNOB.get(knob, knob)
+        detail += f"; edge radius {radius:g} m is below the samples' spacing of about {spacing:.3g} m"
+    raise UnreachableError([names[i] for i in bad], knob, detail)
+
+
+#: The edge-radius knob beside each sample-count knob (the advice when edges, not samples, are short).
+_RADIUS_KNOB = {"planner.intermediate_points": "planner.edge_radius",
+                "planner.global_intermediate_points": "planner.global_edge_radius"}
 
 
 #: Roadmaps of more nodes get a memory estimate before their candidate edges are built.
