@@ -15,7 +15,9 @@ command holds back the commands after it until it is done. Its
 CONDITION_YAW runs from the start of the leg to the stop, and the fixed yaw
 it sets lasts until the next NAV command starts, i.e. through the hold.
 The hold is ``hold_time`` plus the time to turn at ``YAW_RATE`` plus
-``SETTLE`` seconds, so the heading is reached before the vehicle leaves.
+``SETTLE`` seconds, so the heading is reached before the vehicle leaves
+(:func:`missionplan.mission.estimate.settle_times`, which the flight-time
+estimate uses too).
 Take-off, speed, transit waypoints and landing are the PX4 layout's.
 Sources, item by item: ``docs/outputs.md``.
 """
@@ -28,6 +30,7 @@ import numpy as np
 
 from ..errors import ExportError
 from ..geometry.geodesy import enu_to_geodetic
+from ..mission.estimate import ARDUPILOT_SETTLE as SETTLE, ARDUPILOT_YAW_RATE as YAW_RATE, settle_times
 from .items import (
     DO_CHANGE_SPEED,
     DO_MOUNT_CONTROL,
@@ -46,28 +49,9 @@ __all__ = ["ardupilot_items", "CONDITION_YAW", "CONDITION_DISTANCE", "DO_DIGICAM
 CONDITION_DISTANCE = 114
 CONDITION_YAW = 115
 DO_DIGICAM_CONTROL = 203
-#: Turn rate asked of CONDITION_YAW, deg/s (ArduCopter's own default, ATC_SLEW_YAW, is 60).
-YAW_RATE = 45.0
-#: Seconds added to every stop's hold after the turn, for the yaw to settle.
-SETTLE = 1.0
 _YAW_SHORTEST = 0.0
 _YAW_ABSOLUTE = 0.0
 _MOUNT_MODE_MAVLINK_TARGETING = 2
-
-
-def _turn(a: float, b: float) -> float:
-    """Smallest angle from compass ``a`` to ``b``, degrees (0..180)."""
-    return abs((float(b) - float(a) + 180.0) % 360.0 - 180.0)
-
-
-def settle_times(yaw, stop) -> np.ndarray:
-    """Seconds each stop's hold is lengthened: the turn from the previous heading at YAW_RATE, plus SETTLE."""
-    yaw = np.asarray(yaw, float)
-    out = np.zeros(len(yaw))
-    for i in np.flatnonzero(np.asarray(stop, bool)):
-        before = yaw[i - 1] if i else yaw[0]
-        out[i] = math.ceil(10.0 * (_turn(before, yaw[i]) / YAW_RATE + SETTLE)) / 10.0
-    return out
 
 
 def ardupilot_items(mission) -> list[MavItem]:

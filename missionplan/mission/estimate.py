@@ -42,6 +42,10 @@ __all__ = [
     "path_flight_time",
     "path_headings",
     "stretch_time",
+    "ARDUPILOT_YAW_RATE",
+    "ARDUPILOT_SETTLE",
+    "ardupilot_hold_extra",
+    "settle_times",
 ]
 
 #: Trapezoid acceleration of :func:`rest_to_rest_time` (m/s^2): the paper
@@ -53,6 +57,10 @@ CLIMB_SPEED = 1.5
 DESCENT_SPEED = 0.7
 #: Paper model: seconds each stop leg costs beyond L / v (accelerating, braking, settling).
 STOP_OVERHEAD = 1.06
+#: ArduPilot dialect: turn rate asked of CONDITION_YAW, deg/s (ArduCopter's own default, ATC_SLEW_YAW, is 60).
+ARDUPILOT_YAW_RATE = 45.0
+#: ArduPilot dialect: seconds added to every stop's hold after the turn, for the yaw to settle.
+ARDUPILOT_SETTLE = 1.0
 
 
 @dataclass(frozen=True)
@@ -203,6 +211,50 @@ def _turns(yaw, n: int) -> np.ndarray:
     return np.where(np.isfinite(d), d, 0.0)
 
 
+def ardupilot_hold_extra(turn) -> np.ndarray:
+    """Seconds the ArduPilot dialect adds to a stop's hold for a heading turn of ``turn`` degrees.
+
+    The turn at :data:`ARDUPILOT_YAW_RATE` plus :data:`ARDUPILOT_SETTLE`,
+    rounded up to 0.1 s. The one formula: the exporter
+    (`missionplan.export.ardupilot`, through :func:`settle_times`) writes it
+    into each NAV_WAYPOINT's hold, and the flight-time estimate counts it.
+
+    Examples
+    --------
+    >>> ardupilot_hold_extra([0.0, 90.0, 100.0]).tolist()
+    [1.0, 3.0, 3.3]
+    """
+    turn = np.asarray(turn, float)
+    return np.ceil(10.0 * (turn / ARDUPILOT_YAW_RATE + ARDUPILOT_SETTLE)) / 10.0
+
+
+def settle_times(yaw, stop) -> np.ndarray:
+    """Seconds each stop's hold is lengthened in the ArduPilot dialect (0 elsewhere).
+
+    ``yaw`` and ``stop`` are a mission's (one per waypoint); the turn is from
+    the previous waypoint's heading (the first waypoint's: none).
+    """
+    yaw = np.asarray(yaw, float).reshape(-1)
+    stop = np.asarray(stop, bool).reshape(-1)
+    before = np.r_[yaw[:1], yaw[:-1]]
+    turn = np.abs((yaw - before + 180.0) % 360.0 - 180.0)
+    return np.where(stop, ardupilot_hold_extra(np.where(stop, turn, 0.0)), 0.0)
+
+
+def _stop_waits(tm: TimeModel, autopilot: str, turn, travel, is_stop) -> np.ndarray:
+    """Seconds each rest vertex waits for its heading beyond its hold.
+
+    Both dialects: the arrival waits for the turn (:meth:`TimeModel.turn_wait`;
+    ArduCopter's CONDITION_YAW turns from the start of the leg, as PX4 does).
+    ArduPilot dialect: the hold is also lengthened by
+    :func:`ardupilot_hold_extra`, counted here with the wait.
+    """
+    wait = np.where(is_stop, tm.turn_wait(turn, travel), 0.0)
+    if autopilot == "ardupilot":
+        return wait + np.where(is_stop, ardupilot_hold_extra(turn), 0.0)
+    return wait
+
+
 def _px4_segments(p, rest, acc, speed) -> np.ndarray:
     """Seconds of each segment ``p[k] -> p[k + 1]`` as the PX4 model's reference flies it."""
     import sitl  # the simulator's own trajectory planner, so the estimate and the flight agree
@@ -232,14 +284,16 @@ def _leg_seconds(tm: TimeModel, p, seg, rest, lo, hi, speed, vehicle) -> tuple[f
 
 
 def flight_time_parts(polyline, stops, vehicle, *, hold=None, takeoff: bool = True, landing: bool = True,
-                      yaw=None) -> dict:
+                      yaw=None, autopilot: str | None = None, holds_written: bool = False) -> dict:
     """The terms of :func:`estimate_flight_time`, in seconds.
 
     Keys: ``takeoff``, ``legs`` (travel between rest vertices), ``holds``,
     ``settle`` (per-stop overhead), ``turns`` (waits for the heading at
-    stops), ``landing``, ``total``, and ``model``.
+    stops; ArduPilot dialect: the holds' lengthening), ``landing``,
+    ``total``, and ``model``.
     """
     tm = time_model(vehicle)
+    autopilot = getattr(vehicle, "autopilot", "px4") if autopilot is None else autopilot
     p = np.asarray(polyline, float).reshape(-1, 3)
     n = len(p)
     zero = {"takeoff": 0.0, "legs": 0.0, "holds": 0.0, "settle": 0.0, "turns": 0.0, "landing": 0.0, "total": 0.0,
@@ -271,7 +325,9 @@ def flight_time_parts(polyline, stops, vehicle, *, hold=None, takeoff: bool = Tr
     ends = cuts[1:]
     turn = _turns(yaw, n)[ends]
     over_now = tm.overhead(p[ends] - p[cuts[:-1]]) if len(ends) else np.zeros(0)
-    waits = np.where(stops[ends], tm.turn_wait(turn, last + over_now), 0.0) if len(ends) else np.zeros(0)
+    # the holds read from an ArduPilot file are already lengthened: only the turn waits are added
+    dialect = "px4" if holds_written else autopilot
+    waits = _stop_waits(tm, dialect, turn, last + over_now, stops[ends]) if len(ends) else np.zeros(0)
     t_turns = float(np.sum(waits))
     over = tm.overhead(p[ends] - p[cuts[:-1]]) if len(ends) else np.zeros(0)
     t_settle = float(np.sum(np.where(stops[ends], over, 0.0))) if len(ends) else 0.0
@@ -281,7 +337,7 @@ def flight_time_parts(polyline, stops, vehicle, *, hold=None, takeoff: bool = Tr
 
 
 def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool = True, landing: bool = True,
-                         yaw=None) -> float:
+                         yaw=None, autopilot: str | None = None, holds_written: bool = False) -> float:
     """Estimated seconds to fly ``polyline`` with the simulator model ``vehicle.model``.
 
     ``paper``: a vertical climb (first segment), then between consecutive
@@ -292,7 +348,10 @@ def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool =
     PX4 model's own trajectory planner (:func:`sitl.px4.timeline`: jerk
     limits, turn speeds, stops where the altitude changes). Both: a hold at
     every stop, a wait where the heading turn to a stop's yaw outlasts the
-    leg's last segment (``yaw``), and the descent (last segment).
+    leg's last segment (``yaw``), and the descent (last segment). In the
+    ArduPilot dialect (``autopilot``, by default ``vehicle.autopilot``) each
+    stop's hold is also lengthened by :func:`ardupilot_hold_extra` of its
+    turn, as `missionplan.export.ardupilot` writes it.
 
     Parameters
     ----------
@@ -309,7 +368,12 @@ def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool =
         Whether the first / last segment is the vertical climb / descent.
     yaw : (n,) float, optional
         Compass heading at each vertex (degrees; NaN: none). Without it heading
-        turns are not counted.
+        turns are not counted (the ArduPilot dialect still adds its settle).
+    autopilot : "px4" or "ardupilot", optional
+        The item dialect flown; ``vehicle.autopilot`` (else ``"px4"``) when omitted.
+    holds_written : bool
+        ``hold`` already holds the dialect's lengthening (read from an
+        ArduPilot mission file): nothing is added to it.
 
     Returns
     -------
@@ -324,7 +388,7 @@ def estimate_flight_time(polyline, stops, vehicle, *, hold=None, takeoff: bool =
     25.19
     """
     return flight_time_parts(polyline, stops, vehicle, hold=hold, takeoff=takeoff, landing=landing,
-                             yaw=yaw)["total"]
+                             yaw=yaw, autopilot=autopilot, holds_written=holds_written)["total"]
 
 
 def polyline_yaw(mission) -> np.ndarray:

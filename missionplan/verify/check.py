@@ -49,7 +49,8 @@ from ..export.items import item_stops
 from .certify import leg_distances  # every measure build certifies with: convex obstacles, mesh triangles
 from .legs import leg_clearances
 from ..mission.estimate import estimate_flight_time, mission_item_count, polyline_yaw
-from ..export.items import mission_items
+from ..export.ardupilot import CONDITION_YAW
+from ..export.dialects import dialect_items
 from ..scene import Origin
 from ..geometry.geodesy import geodetic_to_enu
 from ..mission import Mission
@@ -137,6 +138,8 @@ class _Flown:
     land: np.ndarray | None
     rtl: bool
     yaw: np.ndarray | None = None  # compass heading per polyline vertex (NaN: none), for the estimate
+    autopilot: str = "px4"  # the item dialect flown, for the estimate
+    holds_written: bool = False  # hold already lengthened as the dialect writes it (read from a file)
 
 
 def _from_mission(m, scene) -> _Flown:
@@ -149,8 +152,9 @@ def _from_mission(m, scene) -> _Flown:
     stops = np.concatenate([[False, False], np.asarray(m.stop, bool), [False]])
     hold = np.concatenate([[0.0, 0.0], np.asarray(m.hold, float), [0.0]])
     probe = m if m.origin is not None else dataclasses.replace(m, origin=Origin(0.0, 0.0, 0.0))
-    n_items = len(mission_items(probe)) if len(pos) else mission_item_count(0, 0)
-    return _Flown(start, poly, labels, stops, hold, pos, n_items, True, start, False, polyline_yaw(m))
+    autopilot = scene.vehicle.autopilot
+    n_items = len(dialect_items(probe, autopilot)) if len(pos) else mission_item_count(0, 0)
+    return _Flown(start, poly, labels, stops, hold, pos, n_items, True, start, False, polyline_yaw(m), autopilot)
 
 
 def _from_flight_plan(fp, scene) -> _Flown:
@@ -176,8 +180,11 @@ def _from_flight_plan(fp, scene) -> _Flown:
     yaw[1 + head : 1 + head + len(pos)] = np.asarray(fp.yaw, float)
     if head and len(pos):
         yaw[1] = yaw[2]  # the take-off faces the first waypoint's heading (missionplan.simulate)
+    # a file with CONDITION_YAW is the ArduPilot dialect (missionplan.export.ardupilot), whatever the scene says
+    ardupilot = any(it.command == CONDITION_YAW for _, it in (*fp.actions, *fp.unknown))
     return _Flown(start, poly, tuple(labels), stops, hold, pos, len(fp.items), fp.takeoff is not None,
-                  None if fp.land is None else np.asarray(fp.land, float), bool(fp.rtl), yaw)
+                  None if fp.land is None else np.asarray(fp.land, float), bool(fp.rtl), yaw,
+                  "ardupilot" if ardupilot else scene.vehicle.autopilot, True)
 
 
 # ----------------------------------------------------------------------------
@@ -366,8 +373,9 @@ def check_mission(mission, scene, *, fence: dict | None = None, tolerance: float
     rows.append(_altitude_row(f, scene, tolerance))
 
     rows.append(_items_row(f, scene))
-    t = estimate_flight_time(f.polyline, f.stops, scene.vehicle, hold=f.hold,
-                             takeoff=f.has_takeoff, landing=f.land is not None, yaw=f.yaw)
+    t = estimate_flight_time(f.polyline, f.stops, scene.vehicle, hold=f.hold, takeoff=f.has_takeoff,
+                             landing=f.land is not None, yaw=f.yaw, autopilot=f.autopilot,
+                             holds_written=f.holds_written)
     rows.append(_time_row(t, scene))
     rows.append(_landing_row(f, scene))
     rows.append(CheckRow("no RTL", not f.rtl,

@@ -119,3 +119,29 @@ def test_sorties_count_the_ardupilot_items(tmp_path):
         items = json.loads(open(row["file"]).read())["mission"]["items"]
         assert len(items) == row["items"] <= 10
         assert CONDITION_YAW in [it["command"] for it in items]
+
+
+def test_a_battery_the_px4_dialect_fits_splits_the_ardupilot_dialect_into_sorties(tmp_path):
+    """The estimate counts the ArduPilot dialect's longer holds: the tiny scene fits 40 s as PX4, not as ArduPilot."""
+    from typer.testing import CliRunner
+
+    from missionplan.cli import app
+
+    text = open("tests/data/scenes/tiny.yaml").read()
+    scene = tmp_path / "battery.yaml"
+    scene.write_text(text.replace("vehicle:\n", "vehicle:\n  max_flight_time: 40\n", 1))
+    runs = {}
+    for dialect in ("px4", "ardupilot"):
+        out = tmp_path / f"{dialect}.plan"
+        r = CliRunner().invoke(app, ["build", str(scene), "-o", str(out), "--autopilot", dialect, "--json"])
+        assert r.exit_code == 0, r.stderr
+        runs[dialect] = json.loads(r.stdout)
+    assert runs["px4"].get("sorties") is None and runs["px4"]["flight_time_estimate"] <= 40
+    assert runs["ardupilot"]["flight_time_estimate"] > 40
+    rows = runs["ardupilot"]["sorties"]
+    assert len(rows) >= 2
+    for row in rows:
+        assert row["time"] <= 40
+        chk = CliRunner().invoke(app, ["check", row["file"], "--scene", str(scene), "--json"])
+        assert chk.exit_code == 0, chk.stdout
+        assert json.loads(chk.stdout)["flight_time"] <= 40

@@ -74,13 +74,13 @@ class Station:
         self.sock.close()
 
 
-def _fly(plan, *, force: bool) -> tuple:
+def _fly(plan, *, force: bool, scene=SCENE) -> tuple:
     """Upload ``plan`` to an ArduCopter personality, fly it; (station messages, vehicle record, upload runs)."""
     mavsdk_port, gcs_port = free_port(), free_port()
     while gcs_port == mavsdk_port:
         gcs_port = free_port()
     gcs = Station(gcs_port)
-    vehicle = VehicleProcess("--scene", SCENE, "--speedup", SPEEDUP, "--autopilot", "ardupilot",
+    vehicle = VehicleProcess("--scene", scene, "--speedup", SPEEDUP, "--autopilot", "ardupilot",
                              "--out", f"udpout://127.0.0.1:{mavsdk_port}", "--out", f"udpout://127.0.0.1:{gcs_port}")
     try:
         hb = gcs.wait("HEARTBEAT", 30)
@@ -164,3 +164,28 @@ def test_px4_dialect_in_the_arducopter_personality_gets_the_headings_wrong(plans
     errors = np.array([_err(want, got) for want, got, _ in rows])
     assert (errors > TOL_DEG).sum() >= len(errors) // 2 and errors.max() > 90.0, (
         f"{(errors > TOL_DEG).sum()} of {len(errors)} stops off by more than {TOL_DEG} deg")
+
+
+
+def test_estimate_of_the_ardupilot_dialect_within_3_percent_of_its_flight_in_the_personality(tmp_path):
+    """The report's estimate counts the dialect's longer holds; leaving them out (PX4's holds) misses by far more."""
+    from missionplan.export.read import load_flight_plan
+    from missionplan.mission.estimate import estimate_flight_time
+    from missionplan.scene import load_scene
+    from missionplan.verify.check import _from_flight_plan
+
+    out = tmp_path / "bridge-ardupilot.plan"
+    r = cli("build", SCENE, "-o", out, "--autopilot", "ardupilot", "--json", "-q", timeout=180)
+    assert r.returncode == 0, r.stderr
+    estimate = json.loads(r.stdout)["flight_time_estimate"]
+    _, record, _ = _fly(out, force=False)
+    assert record["outcome"] == "landed"
+    flown = record["flight_time"]
+    assert abs(estimate - flown) <= 0.03 * flown, (estimate, flown)
+    # the same mission timed with the scene's hold_time at each stop (the PX4 dialect's holds) is far off
+    scene = load_scene(SCENE)
+    f = _from_flight_plan(load_flight_plan(out, origin=scene.origin), scene)
+    assert f.autopilot == "ardupilot"
+    px4_holds = estimate_flight_time(f.polyline, f.stops, scene.vehicle, yaw=f.yaw, autopilot="px4",
+                                     hold=np.where(f.stops, scene.vehicle.hold_time, 0.0))
+    assert abs(px4_holds - flown) > 0.1 * flown, (px4_holds, flown)
