@@ -5,7 +5,8 @@
   simulator model the scene's ``vehicle.model`` names (``"paper"`` or
   ``"px4"``, :func:`time_model`). The same estimate serves the build report,
   ``missionplan check``, the sortie split and the VRP, so a sortie the split
-  accepts passes the check.
+  accepts passes the check. In the ArduPilot dialect it adds the longer
+  holds :func:`ardupilot_hold_extra` gives, the formula the exporter writes.
 * :func:`mission_item_count`: MAVLink items of a mission.
 
 Each model's constants were measured on the simulator (``sitl``, presets of

@@ -145,3 +145,28 @@ def test_a_battery_the_px4_dialect_fits_splits_the_ardupilot_dialect_into_sortie
         chk = CliRunner().invoke(app, ["check", row["file"], "--scene", str(scene), "--json"])
         assert chk.exit_code == 0, chk.stdout
         assert json.loads(chk.stdout)["flight_time"] <= 40
+
+
+def test_estimate_of_the_ardupilot_dialect_within_3_percent_of_fly_sitl(tmp_path):
+    """``fly --sitl`` flies an ArduPilot file's p1 holds (it ignores CONDITION_YAW and waits for p4 as PX4 does).
+
+    The tiny scene's ArduPilot estimate matches that flight within 3 %, and the PX4 dialect's estimate of
+    the same tour (holds not lengthened) is more than 3 % short of it.
+    """
+    from typer.testing import CliRunner
+
+    from missionplan.cli import app
+
+    est = {}
+    for dialect in ("px4", "ardupilot"):
+        out = tmp_path / f"{dialect}.plan"
+        r = CliRunner().invoke(app, ["build", "tests/data/scenes/tiny.yaml", "-o", str(out), "--autopilot", dialect,
+                                     "--json"])
+        assert r.exit_code == 0, r.stderr
+        est[dialect] = json.loads(r.stdout)["flight_time_estimate"]
+    r = CliRunner().invoke(app, ["fly", str(tmp_path / "ardupilot.plan"), "--scene", "tests/data/scenes/tiny.yaml",
+                                 "--sitl", "--json"])
+    assert r.exit_code == 0, r.stderr
+    flown = json.loads(r.stdout)["flight_time"]
+    assert abs(est["ardupilot"] - flown) <= 0.03 * flown, (est, flown)
+    assert flown - est["px4"] > 0.03 * flown, (est, flown)
