@@ -37,7 +37,8 @@ def sitl(
                                                help="Stand at the scene's start; its obstacles can be hit.")] = None,
     home: Annotated[str | None, typer.Option("--home", help="LAT,LON,ALT to stand at, without a scene.")] = None,
     speedup: Annotated[float, typer.Option("--speedup", min=0.01, help="Simulated seconds per wall second.")] = 1.0,
-    out: Annotated[list[str] | None, typer.Option("--out", help="udpout://HOST:PORT (or udpin://HOST:PORT); "
+    out: Annotated[list[str] | None, typer.Option("--out", help="udpout://HOST:PORT (or udpin://HOST:PORT; "
+                                                  "port 0: a free port, printed as 'sitl: listening on URL'); "
                                                   "repeatable; replaces the defaults 127.0.0.1:14550 and :14540.")] = None,
     bind: Annotated[str, typer.Option("--bind", help="Local address of the vehicle's sockets.")] = "127.0.0.1",
     yaw_mode: Annotated[int, typer.Option("--yaw-mode", help="Initial MIS_YAWMODE (0: follow waypoint yaw, "
@@ -61,8 +62,11 @@ def sitl(
         vehicle, flight = _make_vehicle(scene, home, speedup, out, bind, yaw_mode, model, exit_after_landing,
                                         autopilot)
         stderr.print(f"sitl: vehicle at {vehicle.home[0]:.7f}, {vehicle.home[1]:.7f}, {vehicle.home[2]:.2f} m; "
-                     f"sending to {', '.join(lk.endpoint.url for lk in vehicle.links)}; speedup {speedup:g}",
+                     f"sending to {', '.join(lk.url for lk in vehicle.links)}; speedup {speedup:g}",
                      markup=False)
+        for lk in vehicle.links:  # one line each, for scripts and tests: the port bound for udpin://HOST:0
+            if lk.endpoint.mode == "in":
+                stderr.print(f"sitl: listening on {lk.url}", markup=False)
         vehicle.run(should_stop=lambda: flight["end"])
         if exit_after_landing:
             stdout.print(json_text(flight["record"], sort_keys=True), markup=False)

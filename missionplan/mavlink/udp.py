@@ -100,6 +100,12 @@ class Link:
         """The local port the socket is bound to (the one picked for ``udpin://HOST:0``)."""
         return int(self.sock.getsockname()[1])
 
+    @property
+    def url(self) -> str:
+        """The endpoint's URL with the port actually bound for ``udpin`` (so ``udpin://HOST:0`` shows the real one)."""
+        e = self.endpoint
+        return f"udpin://{e.host}:{self.port}" if e.mode == "in" else e.url
+
     def send(self, data: bytes) -> None:
         if self.remote is None:
             return

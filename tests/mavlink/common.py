@@ -1,4 +1,4 @@
-"""Shared pieces of the MAVLink tests: a small mission, free ports, a vehicle process, a lossy proxy."""
+"""Shared pieces of the MAVLink tests: a small mission, race-free ports, a vehicle process, a lossy proxy."""
 
 from __future__ import annotations
 
@@ -40,15 +40,28 @@ def write_small_plan(folder: Path, name: str = "small.plan") -> Path:
     return path
 
 
-def free_port() -> int:
-    """A port that was free a moment ago (bind, read, release): another process may take it before it is used.
+def quiet_port():
+    """A bound UDP socket that never answers, and its port: "nobody there" for a client sending to it.
 
-    Prefer `listening_vehicle`, which has the vehicle bind port 0 itself and
-    report the port it got; this remains for the subprocess and proxy tests.
+    The test holds the socket for as long as it uses the port, so no other
+    process can take the port meanwhile. Close it when done.
     """
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    return s, s.getsockname()[1]
+
+
+def listening_gcs(sysid=240, compid=190):
+    """A pymavlink ground station bound to a port the system picked (``udpin:127.0.0.1:0``), and that port.
+
+    Bind it before starting the vehicle that sends to the port: the socket is
+    held from the start, so there is no bind-then-release race.
+    """
+    from pymavlink import mavutil
+
+    conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=sysid, source_component=compid,
+                                      dialect="common")
+    return conn, conn.port.getsockname()[1]
 
 
 def real_sitl_available() -> bool:
@@ -74,10 +87,28 @@ class VehicleProcess:
             cmd.append("--exit-after-landing")
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
                                      env={**os.environ, "PYTHONPATH": str(ROOT)})
+        self._early_stderr: list[str] = []
+
+    def listening(self, count=1) -> list[str]:
+        """The ``udpout://`` URLs to reach its ``--out udpin://HOST:0`` links, from its ``sitl: listening on URL`` lines.
+
+        Reads stderr line by line (blocking; the test's timeout bounds it)
+        until ``count`` such lines or the end of the process's output.
+        """
+        urls = []
+        while len(urls) < count:
+            line = self.proc.stderr.readline()
+            if not line:
+                break
+            self._early_stderr.append(line)
+            if line.startswith("sitl: listening on udpin://"):
+                urls.append("udpout://" + line.strip().removeprefix("sitl: listening on udpin://"))
+        assert len(urls) == count, f"missionplan sitl reported {urls}; stderr so far: {''.join(self._early_stderr)}"
+        return urls
 
     def result(self, timeout=60) -> dict:
         out, err = self.proc.communicate(timeout=timeout)
-        self.stderr = err
+        self.stderr = "".join(self._early_stderr) + err
         assert self.proc.returncode == 0, err
         return json.loads(out.strip().splitlines()[-1])
 
@@ -119,19 +150,21 @@ def listening_vehicle(**kw):
 class LossyProxy:
     """A UDP relay between a vehicle and a client that drops and duplicates datagrams (seeded).
 
-    The vehicle sends to ``vehicle_port``; the proxy relays to the client listening on
-    ``client_port`` and relays the client's answers back to the vehicle.
+    Both sides are sockets bound to ports the system picked and held from the
+    start (no port race): the vehicle sends to ``vehicle_port``, the client
+    sends to ``client_port`` (``udpout://``); each side's peer is whoever last
+    sent to it, and datagrams wait for the other side's peer to be known.
     """
 
-    def __init__(self, vehicle_port: int, client_port: int, *, drop=0.10, dup=0.05, seed=1):
+    def __init__(self, *, drop=0.10, dup=0.05, seed=1):
         self.rng = random.Random(seed)
         self.drop, self.dup = drop, dup
         self.a = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.a.bind(("127.0.0.1", vehicle_port))
+        self.a.bind(("127.0.0.1", 0))
         self.b = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.b.bind(("127.0.0.1", 0))
-        self.client = ("127.0.0.1", client_port)
-        self.vehicle_addr = None
+        self.vehicle_port, self.client_port = self.a.getsockname()[1], self.b.getsockname()[1]
+        self.vehicle_addr = self.client_addr = None
         self.dropped = self.duplicated = self.relayed = 0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -160,9 +193,12 @@ class LossyProxy:
                     continue
                 if s is self.a:
                     self.vehicle_addr = addr
-                    self._relay(self.b, data, self.client)
-                elif self.vehicle_addr is not None:
-                    self._relay(self.a, data, self.vehicle_addr)
+                    if self.client_addr is not None:
+                        self._relay(self.b, data, self.client_addr)
+                else:
+                    self.client_addr = addr
+                    if self.vehicle_addr is not None:
+                        self._relay(self.a, data, self.vehicle_addr)
 
     def close(self):
         self._stop.set()

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from tests.mavlink.common import ROOT, VehicleProcess, cli, free_port
+from tests.mavlink.common import ROOT, VehicleProcess, cli
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -30,10 +30,11 @@ TOL_DEG = 5.0
 class Station:
     """A ground station on a raw UDP socket: every datagram decoded, none lost to a slow parser."""
 
-    def __init__(self, port: int) -> None:
+    def __init__(self) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
-        self.sock.bind(("127.0.0.1", port))
+        self.sock.bind(("127.0.0.1", 0))  # a port the system picks, held from the start
+        self.port = self.sock.getsockname()[1]
         self.sock.setblocking(False)
         self.mav = mavlink.MAVLink(None, srcSystem=245, srcComponent=mavlink.MAV_COMP_ID_MISSIONPLANNER)
         self.peer = None
@@ -76,18 +77,16 @@ class Station:
 
 def _fly(plan, *, force: bool, scene=SCENE) -> tuple:
     """Upload ``plan`` to an ArduCopter personality, fly it; (station messages, vehicle record, upload runs)."""
-    mavsdk_port, gcs_port = free_port(), free_port()
-    while gcs_port == mavsdk_port:
-        gcs_port = free_port()
-    gcs = Station(gcs_port)
+    gcs = Station()
     vehicle = VehicleProcess("--scene", scene, "--speedup", SPEEDUP, "--autopilot", "ardupilot",
-                             "--out", f"udpout://127.0.0.1:{mavsdk_port}", "--out", f"udpout://127.0.0.1:{gcs_port}")
+                             "--out", "udpin://127.0.0.1:0", "--out", f"udpout://127.0.0.1:{gcs.port}")
     try:
+        (mavsdk_url,) = vehicle.listening()
         hb = gcs.wait("HEARTBEAT", 30)
         assert hb is not None and hb.autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA and hb.custom_mode == 0
-        runs = [cli("upload", plan, "--connect", f"udpin://0.0.0.0:{mavsdk_port}", "--json", timeout=90)]
+        runs = [cli("upload", plan, "--connect", mavsdk_url, "--json", timeout=90)]
         if force:
-            runs.append(cli("upload", plan, "--connect", f"udpin://0.0.0.0:{mavsdk_port}", "--json", "--force",
+            runs.append(cli("upload", plan, "--connect", mavsdk_url, "--json", "--force",
                             timeout=90))
         assert runs[-1].returncode == 0, runs[-1].stderr
         custom = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED

@@ -19,7 +19,7 @@ import pytest
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from tests.mavlink.common import HOME, free_port, start_vehicle_thread, wait_until  # noqa: E402
+from tests.mavlink.common import HOME, start_vehicle_thread, wait_until  # noqa: E402
 from tests.mavlink.test_protocol import LAT, LON, Client, _items  # noqa: E402
 
 pytestmark = pytest.mark.timeout(90)
@@ -48,11 +48,11 @@ class Recorder:
 
 @pytest.fixture
 def rig():
-    port = free_port()
     rec = Recorder()
-    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{port}"], speedup=5, on_event=rec)
+    c = Client(wait=False)  # bound before the vehicle starts sending to it
+    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{c.port}"], speedup=5, on_event=rec)
     rec.vehicle = v
-    c = Client(port)
+    c.wait_heartbeat()
     yield v, c, rec
     c.close()
     stop.set()

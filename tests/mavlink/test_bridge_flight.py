@@ -13,10 +13,9 @@ import time
 import numpy as np
 import pytest
 
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from tests.mavlink.common import ROOT, VehicleProcess, cli, free_port  # noqa: E402
+from tests.mavlink.common import ROOT, VehicleProcess, cli, listening_gcs  # noqa: E402
 
 pytestmark = pytest.mark.timeout(240)
 
@@ -24,14 +23,6 @@ SCENE = ROOT / "missions" / "bridge.yaml"
 SPEEDUP = 100             # the ~683 s simulated flight takes ~7 s of wall clock
 FLIGHT_TIME_TOL_S = 0.25  # see the test's docstring
 NAV = (16, 21, 22)        # NAV_WAYPOINT, NAV_LAND, NAV_TAKEOFF: the items the simulator flies
-
-
-def _two_ports() -> tuple[int, int]:
-    a = free_port()
-    b = free_port()
-    while b == a:
-        b = free_port()
-    return a, b
 
 
 def _recv(conn, kind, timeout, cond=lambda m: True):
@@ -111,21 +102,21 @@ def test_bridge_mission_over_mavlink_two_processes(tmp_path):
     n = len(file_items)
     assert n > 150  # the bridge mission, not a toy
 
-    mavsdk_port, gcs_port = _two_ports()
     gcs_sysid = 245
-    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=gcs_sysid,
-                                     source_component=mavlink.MAV_COMP_ID_MISSIONPLANNER, dialect="common")
-    vehicle = VehicleProcess("--scene", SCENE, "--speedup", SPEEDUP, "--out", f"udpout://127.0.0.1:{mavsdk_port}",
+    gcs, gcs_port = listening_gcs(gcs_sysid, mavlink.MAV_COMP_ID_MISSIONPLANNER)
+    # MAVSDK's side: the vehicle listens on a port it picks and reports; the pymavlink station holds its own
+    vehicle = VehicleProcess("--scene", SCENE, "--speedup", SPEEDUP, "--out", "udpin://127.0.0.1:0",
                              "--out", f"udpout://127.0.0.1:{gcs_port}")
     try:
+        (mavsdk_url,) = vehicle.listening()
         assert gcs.wait_heartbeat(timeout=30) is not None, "no heartbeat from missionplan sitl"
         # 1. MAVSDK uploads (and verifies) the mission; the independent pymavlink client downloads it.
-        up = cli("upload", plan, "--connect", f"udpin://0.0.0.0:{mavsdk_port}", "--json", timeout=90)
+        up = cli("upload", plan, "--connect", mavsdk_url, "--json", timeout=90)
         assert up.returncode == 0, up.stderr
         up_rep = json.loads(up.stdout.strip().splitlines()[-1])
         got = _pymavlink_download(gcs, gcs_sysid)
         # 2. fly --connect uploads again, verifies, arms, flies to the landing.
-        run = cli("fly", plan, "--connect", f"udpin://0.0.0.0:{mavsdk_port}", "--json", timeout=150)
+        run = cli("fly", plan, "--connect", mavsdk_url, "--json", timeout=150)
         assert run.returncode == 0, run.stderr
         rep = json.loads(run.stdout.strip().splitlines()[-1])
         flown = vehicle.result(timeout=30)  # --exit-after-landing: the vehicle's own record

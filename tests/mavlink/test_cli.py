@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from tests.mavlink.common import HOME, LossyProxy, VehicleProcess, cli, free_port, write_small_plan
+from tests.mavlink.common import HOME, LossyProxy, VehicleProcess, cli, quiet_port, write_small_plan
 
 pytestmark = pytest.mark.timeout(150)
 
@@ -16,10 +16,10 @@ HOME_ARG = ",".join(map(str, HOME))
 def test_fly_connect_two_processes(tmp_path):
     """sitl + fly --connect: identical round trip, every item reached in order, landed at start."""
     plan = write_small_plan(tmp_path)
-    port = free_port()
-    vehicle = VehicleProcess("--home", HOME_ARG, "--speedup", 20, "--out", f"udpout://127.0.0.1:{port}")
+    vehicle = VehicleProcess("--home", HOME_ARG, "--speedup", 20, "--out", "udpin://127.0.0.1:0")
     try:
-        run = cli("fly", plan, "--connect", f"udpin://127.0.0.1:{port}", "--json", timeout=120)
+        (url,) = vehicle.listening()
+        run = cli("fly", plan, "--connect", url, "--json", timeout=120)
         assert run.returncode == 0, run.stderr
         rep = json.loads(run.stdout.strip().splitlines()[-1])
         flown = vehicle.result(timeout=30)
@@ -36,11 +36,12 @@ def test_fly_connect_two_processes(tmp_path):
 def test_upload_over_lossy_link(tmp_path):
     """10 % of datagrams dropped and 5 % duplicated both ways (seeded): the upload still verifies identical."""
     plan = write_small_plan(tmp_path)
-    vport, cport = free_port(), free_port()
-    proxy = LossyProxy(vport, cport, drop=0.10, dup=0.05, seed=7)
-    vehicle = VehicleProcess("--home", HOME_ARG, "--out", f"udpout://127.0.0.1:{vport}", exit_after_landing=False)
+    proxy = LossyProxy(drop=0.10, dup=0.05, seed=7)
+    vehicle = VehicleProcess("--home", HOME_ARG, "--out", f"udpout://127.0.0.1:{proxy.vehicle_port}",
+                             exit_after_landing=False)
     try:
-        run = cli("upload", plan, "--connect", f"udpin://127.0.0.1:{cport}", "--json", "--timeout", 10, timeout=120)
+        run = cli("upload", plan, "--connect", f"udpout://127.0.0.1:{proxy.client_port}", "--json", "--timeout", 10,
+                  timeout=120)
     finally:
         vehicle.stop()
         proxy.close()
@@ -51,13 +52,14 @@ def test_upload_over_lossy_link(tmp_path):
 
 
 def test_upload_nobody_there_is_one_line_error(tmp_path):
-    """No vehicle: exit 1 with one line naming the URL, within the --timeout."""
+    """No vehicle (a socket the test holds that never answers): exit 1 with one line naming the URL, within the --timeout."""
     plan = write_small_plan(tmp_path)
-    port = free_port()
-    run = cli("upload", plan, "--connect", f"udpin://127.0.0.1:{port}", "--timeout", 1.5, timeout=60)
+    sock, port = quiet_port()
+    with sock:
+        run = cli("upload", plan, "--connect", f"udpout://127.0.0.1:{port}", "--timeout", 1.5, timeout=60)
     assert run.returncode == 1
     lines = run.stderr.strip().splitlines()
-    assert lines[-1].startswith("error: --connect udpin://127.0.0.1:") and "no MAVLink autopilot heard" in lines[-1]
+    assert lines[-1].startswith(f"error: --connect udpout://127.0.0.1:{port}") and "no MAVLink autopilot heard" in lines[-1]
     assert "Traceback" not in run.stderr
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from missionplan.errors import LinkError
 from missionplan.mavlink.dialect import check_dialect, plan_autopilot
-from tests.mavlink.common import HOME, VehicleProcess, cli, free_port, small_mission
+from tests.mavlink.common import HOME, VehicleProcess, cli, small_mission
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -36,12 +36,12 @@ def test_upload_of_an_ardupilot_plan_to_the_px4_vehicle_exits_1(tmp_path):
 
     plan = tmp_path / "a.plan"
     write_qgc_plan(small_mission(), plan, firmware="ardupilot")
-    port = free_port()
-    vehicle = VehicleProcess("--home", ",".join(map(str, HOME)), "--out", f"udpout://127.0.0.1:{port}",
+    vehicle = VehicleProcess("--home", ",".join(map(str, HOME)), "--out", "udpin://127.0.0.1:0",
                              exit_after_landing=False)
     try:
-        refused = cli("upload", plan, "--connect", f"udpin://127.0.0.1:{port}", timeout=60)
-        forced = cli("upload", plan, "--connect", f"udpin://127.0.0.1:{port}", "--force", "--json", timeout=60)
+        (url,) = vehicle.listening()
+        refused = cli("upload", plan, "--connect", url, timeout=60)
+        forced = cli("upload", plan, "--connect", url, "--force", "--json", timeout=60)
     finally:
         vehicle.stop()
     assert refused.returncode == 1 and "Traceback" not in refused.stderr

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from tests.mavlink.common import HOME, VehicleProcess, cli, free_port
+from tests.mavlink.common import HOME, VehicleProcess, cli, quiet_port
 
 pytestmark = pytest.mark.timeout(150)
 
@@ -32,11 +32,11 @@ def test_fly_sitl_mavlink_plans_a_scene():
 
 def test_fly_connect_plans_a_scene_and_passes_set_yaw_mode():
     """fly --connect URL SCENE.yaml --set-yaw-mode against a vehicle started with MIS_YAWMODE = 1."""
-    port = free_port()
     vehicle = VehicleProcess("--home", ",".join(map(str, HOME)), "--speedup", 20, "--yaw-mode", 1,
-                             "--out", f"udpout://127.0.0.1:{port}")
+                             "--out", "udpin://127.0.0.1:0")
     try:
-        rep = _report(cli("fly", TINY, "--connect", f"udpin://127.0.0.1:{port}", "--json", "--timeout", 5,
+        (url,) = vehicle.listening()
+        rep = _report(cli("fly", TINY, "--connect", url, "--json", "--timeout", 5,
                           "--set-yaw-mode", timeout=120))
         flown = vehicle.result(timeout=30)
     finally:
@@ -56,9 +56,10 @@ def test_fly_scene_with_scene_option_is_refused():
 
 def test_fly_connect_timeout_reaches_the_link():
     """Nobody at the URL: exit 1, one line naming the URL and the --timeout given (after planning the scene)."""
-    port = free_port()
-    run = cli("fly", TINY, "--connect", f"udpin://127.0.0.1:{port}", "--timeout", 1.5, timeout=60)
+    sock, port = quiet_port()
+    with sock:
+        run = cli("fly", TINY, "--connect", f"udpout://127.0.0.1:{port}", "--timeout", 1.5, timeout=60)
     assert run.returncode == 1
     last = run.stderr.strip().splitlines()[-1]
-    assert last.startswith(f"error: --connect udpin://127.0.0.1:{port}") and "within 1.5 s" in last
+    assert last.startswith(f"error: --connect udpout://127.0.0.1:{port}") and "within 1.5 s" in last
     assert "Traceback" not in run.stderr

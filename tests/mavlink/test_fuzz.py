@@ -21,7 +21,7 @@ import pytest
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from tests.mavlink.common import free_port, start_vehicle_thread  # noqa: E402
+from tests.mavlink.common import start_vehicle_thread  # noqa: E402
 from tests.mavlink.test_protocol import Client, _items, _same  # noqa: E402
 
 pytestmark = pytest.mark.timeout(120)
@@ -126,14 +126,14 @@ def test_fuzz_interleaved_with_a_real_upload(caplog):
     caplog.set_level(logging.INFO, logger="missionplan.sitl")
     kinds = handled_types()
     assert {"MISSION_COUNT", "MISSION_ITEM_INT", "COMMAND_LONG", "PARAM_SET"} <= set(kinds)
-    port, port2 = free_port(), free_port()
     uploads = []
-    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{port}", f"udpout://127.0.0.1:{port2}"], speedup=20,
-                                   on_event=lambda k, d: uploads.append(d) if k == "uploaded" else None)
+    c = Client(sysid=240, wait=False)  # both receivers bound (ports the system picks) before the vehicle sends
     sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sink.bind(("127.0.0.1", port2))
+    sink.bind(("127.0.0.1", 0))
+    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{c.port}", f"udpout://127.0.0.1:{sink.getsockname()[1]}"],
+                                   speedup=20, on_event=lambda k, d: uploads.append(d) if k == "uploaded" else None)
     try:
-        c = Client(port, sysid=240)
+        c.wait_heartbeat()
         targets = [lk.sock.getsockname() for lk in v.links]
         fuzz = Fuzzer(targets, kinds, SEED)
         fuzz.start()

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import socket
 import threading
-import time
 
 import pytest
 
 from missionplan.errors import LinkError
 from missionplan.mavlink.client import VehicleLink, compare_items, fly_mission, upload_mission
-from tests.mavlink.common import HOME, free_port, listening_vehicle, wait_until, write_small_plan
+from tests.mavlink.common import HOME, listening_vehicle, quiet_port, wait_until, write_small_plan
 
 pytestmark = pytest.mark.timeout(90)
 
@@ -76,31 +74,36 @@ def test_second_upload_while_flying(vehicle_link, tmp_path):
 
 
 def test_no_vehicle_is_a_clear_timeout():
-    """Nothing on the port: LinkError naming the URL and the wait, not a hang."""
-    port = free_port()
-    with pytest.raises(LinkError, match=r"no MAVLink autopilot heard within 1.5 s"):
-        VehicleLink(f"udpin://127.0.0.1:{port}", timeout=1.5).open()
+    """Nothing answers on the port (a socket the test holds): LinkError naming the wait, not a hang."""
+    sock, port = quiet_port()
+    with sock, pytest.raises(LinkError, match=r"no MAVLink autopilot heard within 1.5 s"):
+        VehicleLink(f"udpout://127.0.0.1:{port}", timeout=1.5).open()
 
 
 def test_vehicle_that_never_answers_the_mission_protocol(tmp_path):
     """A heartbeat-only vehicle: the upload fails with a clear LinkError within a bounded time."""
     from pymavlink.dialects.v20 import common as mavlink
 
-    port = free_port()
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     stop = threading.Event()
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock, port = quiet_port()  # the "vehicle": bound first, answers whoever talks to it with heartbeats only
+    sock.settimeout(0.2)
+    peer = []
 
     def beat():
         while not stop.is_set():
-            msg = mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 3)
-            sock.sendto(msg.pack(mav), ("127.0.0.1", port))
-            time.sleep(0.2)
+            try:
+                peer[:] = [sock.recvfrom(65535)[1]]
+            except TimeoutError:
+                pass
+            if peer:
+                msg = mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 3)
+                sock.sendto(msg.pack(mav), peer[0])
 
     th = threading.Thread(target=beat, daemon=True)
     th.start()
     try:
-        with VehicleLink(f"udpin://127.0.0.1:{port}", timeout=3) as link:
+        with VehicleLink(f"udpout://127.0.0.1:{port}", timeout=3) as link:
             items, _ = link.import_plan(write_small_plan(tmp_path))
             with pytest.raises(LinkError, match="mission upload"):
                 link.upload(items, timeout=8)

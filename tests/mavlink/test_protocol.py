@@ -12,7 +12,7 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from tests.mavlink.common import HOME, free_port, start_vehicle_thread, wait_until  # noqa: E402
+from tests.mavlink.common import HOME, start_vehicle_thread, wait_until  # noqa: E402
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -29,11 +29,22 @@ def _items(n_wp=2, dlon=300):
 
 
 class Client:
-    """A minimal ground station on pymavlink: system id ``sysid``, listening on ``port``."""
+    """A minimal ground station on pymavlink: system id ``sysid``, listening on ``port``.
 
-    def __init__(self, port, sysid=240):
+    ``port`` 0 (the default): a port the system picks, held from the start
+    (``self.port``); make the client with ``wait=False``, start the vehicle
+    sending to ``self.port``, then call :meth:`wait_heartbeat`. A port number
+    re-binds a known port (a client restarted where an earlier one was).
+    """
+
+    def __init__(self, port=0, sysid=240, *, wait=True):
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=sysid, source_component=190,
                                                dialect="common")
+        self.port = self.conn.port.getsockname()[1]
+        if wait:
+            self.wait_heartbeat()
+
+    def wait_heartbeat(self):
         hb = self.conn.wait_heartbeat(timeout=10)
         assert hb is not None, "no heartbeat from the vehicle"
         assert hb.autopilot == mavlink.MAV_AUTOPILOT_PX4 and hb.type == mavlink.MAV_TYPE_QUADROTOR
@@ -89,17 +100,25 @@ def _same(a, b):
 
 @pytest.fixture
 def vehicle():
-    port, port2 = free_port(), free_port()
-    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{port}", f"udpout://127.0.0.1:{port2}"], speedup=5)
-    v.ports = (port, port2)
+    """A vehicle on two links, each to a ground station bound before it (sysid 240 and 241): ``vehicle.gcs(i)``."""
+    clients = (Client(sysid=240, wait=False), Client(sysid=241, wait=False))
+    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{c.port}" for c in clients], speedup=5)
+
+    def gcs(i):
+        clients[i].wait_heartbeat()
+        return clients[i]
+
+    v.gcs = gcs
     yield v
     stop.set()
     v._thread.join(5)
+    for c in clients:
+        c.close()
 
 
 def test_upload_download_clear(vehicle):
     """An upload is ACCEPTED and downloads back identical; MISSION_CLEAR_ALL empties the mission."""
-    c = Client(vehicle.ports[0])
+    c = vehicle.gcs(0)
     items = _items()
     ack = c.send_items(items)
     assert ack.type == mavlink.MAV_MISSION_ACCEPTED
@@ -113,7 +132,7 @@ def test_upload_download_clear(vehicle):
 
 def test_lost_final_ack_is_repeated(vehicle):
     """If the final MISSION_ACK is lost, the sender repeats its last item and is acknowledged again."""
-    c = Client(vehicle.ports[0])
+    c = vehicle.gcs(0)
     items = _items(1)
     assert c.send_items(items).type == mavlink.MAV_MISSION_ACCEPTED
     c.item_send(len(items) - 1, items[-1])  # as if our ACK had not arrived
@@ -125,8 +144,8 @@ def test_lost_final_ack_is_repeated(vehicle):
 def test_second_partner_denied_then_stalled_upload_cancelled(vehicle):
     """During one ground station's upload another is DENIED; the stalled upload is cancelled
     after the protocol's retries (250 ms, 5 re-requests) and the old mission is kept."""
-    a = Client(vehicle.ports[0], sysid=240)
-    b = Client(vehicle.ports[1], sysid=241)
+    a = vehicle.gcs(0)
+    b = vehicle.gcs(1)
     old = _items(1)
     assert a.send_items(old).type == mavlink.MAV_MISSION_ACCEPTED
     a.conn.mav.mission_count_send(1, 1, 6, 0)          # begin, then never send an item
@@ -151,7 +170,7 @@ def test_second_partner_denied_then_stalled_upload_cancelled(vehicle):
 
 def test_out_of_sequence_item_is_requested_again(vehicle):
     """An item sent ahead of its turn is dropped and the expected one asked for again."""
-    c = Client(vehicle.ports[0])
+    c = vehicle.gcs(0)
     items = _items(1)
     c.conn.mav.mission_count_send(1, 1, len(items), 0)
     assert c.recv("MISSION_REQUEST_INT").seq == 0
@@ -163,7 +182,7 @@ def test_out_of_sequence_item_is_requested_again(vehicle):
 
 def test_fly_reports_every_item_in_order(vehicle):
     """Arm + MISSION_START: MISSION_ITEM_REACHED for every item in order, landed and disarmed at home."""
-    c = Client(vehicle.ports[0])
+    c = vehicle.gcs(0)
     items = _items(2)
     assert c.send_items(items).type == mavlink.MAV_MISSION_ACCEPTED
     c.conn.mav.command_long_send(1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
@@ -185,7 +204,7 @@ def test_param_protocol_mis_yawmode(vehicle):
     """MIS_YAWMODE reads as INT32 (bytewise, as PX4 encodes it) and PARAM_SET changes it."""
     import struct
 
-    c = Client(vehicle.ports[0])
+    c = vehicle.gcs(0)
     c.conn.mav.param_request_read_send(1, 1, b"MIS_YAWMODE", -1)
     m = c.recv("PARAM_VALUE", cond=lambda m: m.param_id == "MIS_YAWMODE")
     assert m.param_type == mavlink.MAV_PARAM_TYPE_INT32

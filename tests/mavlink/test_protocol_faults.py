@@ -17,7 +17,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from tests.mavlink.common import free_port, start_vehicle_thread  # noqa: E402
+from tests.mavlink.common import start_vehicle_thread  # noqa: E402
 from tests.mavlink.test_protocol import Client, _items, _same  # noqa: E402
 
 pytestmark = pytest.mark.timeout(90)
@@ -49,23 +49,26 @@ def _partial_upload(c, items, upto):
     c.close()
 
 
-def _vehicle(n_links=1):
-    ports = [free_port() for _ in range(n_links)]
-    while len(set(ports)) < n_links:
-        ports = [free_port() for _ in range(n_links)]
-    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{p}" for p in ports], speedup=5)
-    return v, stop, ports
+def _vehicle(sysids=(240,)):
+    """A vehicle with one link per ground station; each station bound (a port the system picks) before it starts.
+
+    The stations have heard the vehicle's heartbeat when this returns.
+    """
+    clients = [Client(sysid=s, wait=False) for s in sysids]
+    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{c.port}" for c in clients], speedup=5)
+    for c in clients:
+        c.wait_heartbeat()
+    return v, stop, clients
 
 
 def test_killed_client_then_same_ids_same_length_upload_is_not_mixed():
     """pymavlink: a client killed after 49 items, a new one with the same ids uploading a mission of the
     same length within the vehicle's 1.25 s of retries: the new upload restarts cleanly from item 0."""
-    v, stop, (port,) = _vehicle()
+    v, stop, (a,) = _vehicle()
     try:
         old, new = _items(60, dlon=300), _items(60, dlon=500)
-        a = Client(port, sysid=240)
         _partial_upload(a, old, 49)
-        b = _raw_client(port, 240)
+        b = _raw_client(a.port, 240)  # restarted on the same port, as a killed ground station is
         ack = b.send_items(new)
         assert ack.type == A.MAV_MISSION_ACCEPTED
         got = b.download()
@@ -79,11 +82,9 @@ def test_killed_client_then_same_ids_same_length_upload_is_not_mixed():
 def test_same_ids_on_a_second_link_take_the_transfer_over():
     """A client on another link with the same ids: the transfer moves to that link and completes there;
     the dead link is sent nothing more."""
-    v, stop, (p1, p2) = _vehicle(2)
+    v, stop, (a, b) = _vehicle((240, 240))  # b already listening on the second link when the first client dies
     try:
         old, new = _items(30, dlon=300), _items(30, dlon=500)
-        a = Client(p1, sysid=240)
-        b = Client(p2, sysid=240)  # already listening on the second link when the first client dies
         _partial_upload(a, old, 12)
         ack = b.send_items(new)
         assert ack.type == A.MAV_MISSION_ACCEPTED
@@ -101,7 +102,8 @@ def test_killed_pymavlink_client_then_mavsdk_upload():
     from missionplan.mavlink.client import VehicleLink, upload_mission
     from tests.mavlink.common import write_small_plan
 
-    v, stop, (port,) = _vehicle()
+    v, stop, (a,) = _vehicle((MAVSDK_IDS[0],))
+    port = a.port
     link = None
     try:
         import tempfile
@@ -113,7 +115,6 @@ def test_killed_pymavlink_client_then_mavsdk_upload():
         from tests.mavlink.common import small_mission
 
         n = len(mission_items(small_mission()))
-        a = Client(port, sysid=MAVSDK_IDS[0])
         old = _items(n - 3, dlon=300)  # the small mission's length
         _partial_upload(a, old, n - 2)
         link = VehicleLink(f"udpin://127.0.0.1:{port}", timeout=8)
@@ -130,8 +131,8 @@ def test_killed_pymavlink_client_then_mavsdk_upload():
 
 
 def _udpin_vehicle():
-    port = free_port()
-    v, stop = start_vehicle_thread(outs=[f"udpin://127.0.0.1:{port}"], speedup=5)
+    v, stop = start_vehicle_thread(outs=["udpin://127.0.0.1:0"], speedup=5)  # the vehicle binds a free port
+    port = v.links[0].port
     gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=240, source_component=190,
                                      dialect="common")
     return v, stop, port, gcs

@@ -10,7 +10,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from tests.mavlink.common import free_port, start_vehicle_thread
+from tests.mavlink.common import start_vehicle_thread
 from tests.mavlink.test_protocol import Client
 
 pytestmark = pytest.mark.timeout(180)
@@ -33,11 +33,11 @@ def test_truncating_client_same_stops_and_flight_time(bridge_scene):
     from missionplan.planning import plan
 
     items = mission_items(from_plan(plan(bridge_scene)))
-    port = free_port()
-    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{port}"], scene=bridge_scene, sim=sitl, speedup=1)
+    c = Client(wait=False)  # bound before the vehicle starts sending to it
+    v, stop = start_vehicle_thread(outs=[f"udpout://127.0.0.1:{c.port}"], scene=bridge_scene, sim=sitl, speedup=1)
     times = {}
     try:
-        c = Client(port)
+        c.wait_heartbeat()
         for name, trunc in (("rounded", False), ("truncated", True)):
             assert c.send_items(_wire(items, trunc)).type == mavlink.MAV_MISSION_ACCEPTED
             onboard = v._build_plan(list(v.mission))  # what the vehicle flies from what it stored

@@ -39,6 +39,7 @@ def test_udpin_port_0_binds_a_free_port_and_reports_it():
     link = Link(parse_endpoint("udpin://127.0.0.1:0"), "127.0.0.1")
     try:
         assert 0 < link.port < 65536
+        assert link.url == f"udpin://127.0.0.1:{link.port}"  # what `missionplan sitl` prints for scripts
     finally:
         link.close()
     with pytest.raises(ValueError, match="port 1-65535"):
