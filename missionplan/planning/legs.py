@@ -2,7 +2,8 @@
 
 :class:`LegPlanner` answers "the clear leg from point ``a`` to point ``b``"
 for any two of the depot and the inspection points, from the zones' legs
-and the global (or flat) roadmap's shortest paths, smoothed and cached.
+and the global (or flat) roadmap's shortest paths, smoothed. The legs it
+has smoothed are kept in an explicit :class:`LegCache`, its only state.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 
 from .paths import polyline_length, smooth_chains
 
-__all__ = ["RoadmapView", "Legs", "LegPlanner", "join"]
+__all__ = ["RoadmapView", "Legs", "LegCache", "LegPlanner", "join"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,6 +49,39 @@ class Legs:
         return self.polylines[(a, b)] if a < b else self.polylines[(b, a)][::-1]
 
 
+class LegCache:
+    """The smoothed legs a :class:`LegPlanner` has planned: ``(lo, hi) -> (k, 3)`` polyline from ``lo`` to ``hi``.
+
+    Kept apart from the planner's inputs (scene, roadmap, closure), which
+    never change, so that the one mutable part is named and visible, as
+    Shapely's ``prepare`` makes a geometry's index explicit. It is not a
+    pure memo: a leg smoothed in a batch can differ slightly from the same
+    leg smoothed alone (``tighten`` stops after rounds counted over the
+    batch), so a plan keeps the cache its refinement warmed, and the sortie
+    split and VRP read those same legs; a fresh cache could change sortie
+    bytes. Indices are point indices, ``-1`` the depot.
+    """
+
+    def __init__(self, legs: dict | None = None) -> None:
+        self._legs: dict = {}
+        for (a, b), pl in (legs or {}).items():
+            self.put(a, b, pl)
+
+    def __len__(self) -> int:
+        return len(self._legs)
+
+    def get(self, a: int, b: int) -> np.ndarray | None:
+        """The leg from ``a`` to ``b`` (reversed if stored the other way), or None."""
+        pl = self._legs.get((min(a, b), max(a, b)))
+        if pl is None:
+            return None
+        return pl if a <= b else pl[::-1]
+
+    def put(self, a: int, b: int, polyline: np.ndarray) -> None:
+        """Keep ``polyline`` as the leg from ``a`` to ``b``."""
+        self._legs[(min(a, b), max(a, b))] = polyline if a <= b else polyline[::-1]
+
+
 class LegPlanner:
     """Clear legs between any two of the depot (``-1``) and the inspection points.
 
@@ -56,18 +90,20 @@ class LegPlanner:
     depot and every point, smoothed. ``closure`` is a
     :class:`~missionplan.planning.paths.Closure` or a
     :class:`~missionplan.planning.nearpaths.NearClosure`: anything with
-    ``chains(pairs)`` giving roadmap node chains between terminals. Legs are
-    cached.
+    ``chains(pairs)`` giving roadmap node chains between terminals. Legs
+    smoothed here are kept in ``cache`` (a :class:`LegCache`; a new one
+    unless given, e.g. seeded with legs the planner already has).
     """
 
-    def __init__(self, scene, roadmap, closure, where=None, local=None, zone_legs=()) -> None:
+    def __init__(self, scene, roadmap, closure, where=None, local=None, zone_legs=(),
+                 cache: LegCache | None = None) -> None:
         self.scene = scene
         self.roadmap = roadmap
         self.closure = closure
         self.where = where
         self.local = local
         self.zone_legs = zone_legs
-        self._cache: dict = {}
+        self.cache = LegCache() if cache is None else cache
 
     def length(self, a: int, b: int) -> float:
         """Metres along :meth:`leg`."""
@@ -87,21 +123,18 @@ class LegPlanner:
                 out[k] = (self.scene.depot if a < 0 else self.scene.points[a])[None].copy()
             elif a >= 0 and b >= 0 and self.where is not None and self.where[a] == self.where[b]:
                 out[k] = self.zone_legs[self.where[a]].leg(self.local[a], self.local[b])
-            elif (min(a, b), max(a, b)) in self._cache:
-                pl = self._cache[(min(a, b), max(a, b))]
-                out[k] = pl if a < b else pl[::-1]
+            elif (pl := self.cache.get(a, b)) is not None:
+                out[k] = pl
             else:
                 todo.append(k)
         if todo:
-            lo_hi = [(min(pairs[k]), max(pairs[k])) for k in todo]
-            fresh = sorted(set(lo_hi))
+            fresh = sorted({(min(map(int, pairs[k])), max(map(int, pairs[k]))) for k in todo})
             ids = self.closure.chains([(a + 1, b + 1) for a, b in fresh])
             chains = [self.roadmap.nodes[c] for c in ids]
-            for key, pl in zip(fresh, smooth_chains(chains, self.scene.obstacle_set, self.scene.vehicle.clearance)):
-                self._cache[key] = pl
-            for k, key in zip(todo, lo_hi):
-                pl = self._cache[key]
-                out[k] = pl if int(pairs[k][0]) == key[0] else pl[::-1]
+            for (a, b), pl in zip(fresh, smooth_chains(chains, self.scene.obstacle_set, self.scene.vehicle.clearance)):
+                self.cache.put(a, b, pl)
+            for k in todo:
+                out[k] = self.cache.get(int(pairs[k][0]), int(pairs[k][1]))
         return out
 
 

@@ -31,7 +31,7 @@ from .bound import held_karp_bound
 from ..coverage.generate import generate_viewpoints, with_viewpoints
 from .cost import global_weights
 from .hierarchy import (NEAR_RADII, REFINE_WINDOW, global_stage, ring_path, visiting_order, zone_stage)
-from .legs import LegPlanner, Legs, RoadmapView
+from .legs import LegCache, LegPlanner, Legs, RoadmapView
 from .parallel import zone_runner
 from .paths import polyline_length, shortest_path_closure, tighten
 from .roadmap import sample_free_points
@@ -39,7 +39,7 @@ from .stages import DENSIFY_ROUNDS, Clock, connected_roadmap, scene_region, smoo
 from ..tsp import closed_tour, lkh_euclidean
 from .zones import Zone, partition
 
-__all__ = ["Plan", "Zone", "RoadmapView", "Legs", "LegPlanner", "plan", "euclidean_tour", "scene_region",
+__all__ = ["Plan", "Zone", "RoadmapView", "Legs", "LegCache", "LegPlanner", "plan", "euclidean_tour", "scene_region",
            "DENSIFY_ROUNDS", "REFINE_WINDOW", "NEAR_RADII"]
 
 Observer = Callable[[str], None]
@@ -80,7 +80,9 @@ class Plan:
         "two nearest neighbours", "exact").
     legs : LegPlanner
         Plans a clear leg between any two of the depot and the points (the
-        sortie splitter's return and re-entry legs use it).
+        sortie splitter's return and re-entry legs use it). Its one state is
+        ``legs.cache`` (a :class:`~missionplan.planning.legs.LegCache`), warmed
+        by the refinement and kept with the plan on purpose: see there.
     timings : dict
         Seconds per phase: ``graph`` (sampling, collision checks, graph),
         ``paths`` (shortest paths and smoothing), ``tsp`` (LKH), ``bound``
@@ -102,7 +104,7 @@ class Plan:
     length: float
     lower_bound: float
     timings: dict = field(default_factory=dict)
-    legs: object = field(default=None, repr=False)
+    legs: LegPlanner | None = field(default=None, repr=False)
     euclidean_tour: float = float("nan")
     bound_method: str = ""
     coverage: object = None
@@ -219,8 +221,8 @@ def _flat(scene, zones, rngs, clock, solver, say):
     say("flat tour")
     tour = closed_tour(global_weights(scene, legs.length), solver=solver)
     clock.add("tsp", t)
-    legplanner = LegPlanner(scene, rm, closure)
-    legplanner._cache.update({(a - 1, b - 1): pl for (a, b), pl in legs.polylines.items()})
+    seeded = LegCache({(a - 1, b - 1): pl for (a, b), pl in legs.polylines.items()})  # roadmap terminals -> points
+    legplanner = LegPlanner(scene, rm, closure, cache=seeded)
     path, labels = ring_path(legplanner, np.asarray(tour[:-1]), clock)
     return path, labels, views, legplanner
 
