@@ -19,6 +19,8 @@ Every inspection point is a stop, so each leg is flown rest to rest:
   overhead of each stop is in it), plus the take-off climb on arcs leaving
   the depot and the landing descent on arcs entering it;
 * service duration at each point: ``hold_time`` plus the model's ``stop_overhead`` (settling);
+  in the ArduPilot dialect the arcs between points add the longer hold
+  (:func:`~missionplan.mission.estimate.ardupilot_hold_extra` of the turn);
 * route duration limit: ``vehicle.max_flight_time``;
 * route "distance": the mission items the route adds (a waypoint per leg
   vertex, and the gimbal and photo items of each stop), limited to
@@ -55,7 +57,8 @@ from ..geometry.polyline import polyline_length
 from ..geometry.polytope import segments_clearance_ok
 from ..geometry.surfaces import compass_heading
 from ..mission.core import point_yaw
-from ..mission.estimate import FIXED_ITEMS, item_count, items_per_stop, path_flight_time, time_model
+from ..mission.estimate import (FIXED_ITEMS, ardupilot_hold_extra, item_count, items_per_stop, path_flight_time,
+                                time_model)
 from .split import DEPOT, Sortie
 
 __all__ = ["VrpResult", "vrp_sorties", "iteration_budget", "NEIGHBOURS", "FAR_FACTOR", "TIME_LIMIT", "ITERATIONS", "NEAR_LIMIT"]
@@ -129,7 +132,10 @@ def _turn_waits(scene, tm, travel) -> np.ndarray:
     chord = compass_heading((X[None, :, :] - X[:, None, :]).reshape(-1, 3)).reshape(len(X), len(X))
     # from a's heading (a straight arc), or from the arc's own heading (an arc through transit vertices)
     turn = np.maximum(angle(yaw[:, None], yaw[None, :]), angle(chord, yaw[None, :]))
-    return tm.turn_wait(turn, travel + tm.stop_overhead)
+    wait = tm.turn_wait(turn, travel + tm.stop_overhead)
+    if getattr(scene.vehicle, "autopilot", "px4") == "ardupilot":  # the dialect's longer hold at b
+        wait = wait + ardupilot_hold_extra(turn)
+    return wait
 
 
 def vrp_sorties(plan, split, *, seed: int = 0, time_limit: float | None = TIME_LIMIT, iterations: int | None = None,
