@@ -62,6 +62,12 @@ REMESH_FACES = 5000
 #: CoACD settings beside ``threshold`` (fixed: they are part of the cache key).
 COACD_SETTINGS = {"max_convex_hull": -1, "resolution": 2000, "mcts_nodes": 20, "mcts_iterations": 150,
                   "mcts_max_depth": 3, "max_ch_vertex": 256, "seed": 0}
+#: The search settings for a remeshed body (above :data:`REMESH_FACES`): a shallower, shorter tree
+#: search on fewer Hausdorff samples. On a 50,000-face torus (one run, this machine): CoACD 23.6 s
+#: and 11 parts, against 56.0 s with :data:`COACD_SETTINGS`; load with the containment proof 46.7 s.
+#: Safety does not depend on it: the parts
+#: are enlarged until they provably hold every triangle, whatever CoACD returns.
+REMESH_SETTINGS = dict(COACD_SETTINGS, resolution=1000, mcts_nodes=10, mcts_iterations=60, mcts_max_depth=2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,6 +104,7 @@ def _key(mesh, concavity: float, preprocess: str) -> str:
     import coacd  # heavy optional stack: only scenes with mesh obstacles need it
 
     settings = dict(COACD_SETTINGS, threshold=concavity, preprocess=preprocess, remesh=REMESH_FACES,
+                    remesh_settings=REMESH_SETTINGS,
                     coacd=getattr(coacd, "__version__", "?"), version=VERSION, target=TARGET, depth=MAX_DEPTH)
     text = mesh.digest + json.dumps(settings, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -109,7 +116,7 @@ def _run_coacd(mesh, concavity: float, preprocess: str) -> list:
 
     coacd.set_log_level("error")
     m = coacd.Mesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int32))
-    kw = dict(COACD_SETTINGS)
+    kw = dict(REMESH_SETTINGS if preprocess == "on" else COACD_SETTINGS)
     kw["preprocess_mode"] = preprocess
     hulls = coacd.run_coacd(m, threshold=concavity, **kw)
     return [np.asarray(v, float) for v, _ in hulls]
