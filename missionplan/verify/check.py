@@ -63,7 +63,6 @@ __all__ = ["CheckRow", "CheckReport", "check_mission", "read_plan_fence", "leg_c
 TOLERANCE = 0.01
 #: Metres between fence samples along each leg.
 FENCE_STEP = 0.25
-#: Radius of the capsule standing for a leg in fcl, metres (added back to its distances).
 
 
 @dataclass(frozen=True)
