@@ -1,12 +1,13 @@
 """Command line: ``missionplan build | fly | upload | sitl | show | check | coverage``.
 
 Each command lives in its own module and registers itself on :data:`app`
-when imported; the commands parse, call the library, print, and exit.
+when imported; the commands parse, call the library, print, and exit. The
+modules load lazily (:data:`missionplan.cli.app.COMMANDS`): ``missionplan
+--help`` imports none of them, ``missionplan build`` only ``build``.
 """
 
 from __future__ import annotations
 
-from . import build, check, coverage, fly, show, sitl_cmd, upload  # noqa: F401  (register the commands)
 from .app import app
 
 __all__ = ["app", "main"]

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import contextlib
+import importlib
 import json
 import math
 import sys
+from typing import NamedTuple
 
 import typer
 from rich.console import Console
@@ -14,15 +16,74 @@ from typer._click import exceptions as click_errors  # typer 0.2x vendors click:
 from ..errors import MissionPlanError
 from .. import __version__
 
-__all__ = ["app", "stderr", "stdout", "fail_cleanly", "json_text"]
+__all__ = ["app", "stderr", "stdout", "fail_cleanly", "json_text", "COMMANDS", "Command"]
+
+
+class Command(NamedTuple):
+    """A command as ``missionplan --help`` lists it: its module, the first paragraph of its help, its panel."""
+
+    module: str
+    summary: str
+    panel: str | None = None
+
+
+#: Every command, in the order ``--help`` lists them. A command's module (and the stacks it imports: scipy,
+#: the planner, plotly, MAVSDK...) loads only when that command runs, so ``--help`` imports none of them;
+#: tests/test_cli_lazy.py checks each summary against its command's docstring.
+COMMANDS = {
+    "build": Command("build", "Plan the inspection tour of SCENE and write it as a mission."),
+    "check": Command("check", "Check every leg's clearance, the fence, altitude, item count, flight time and "
+                              "landing of MISSION."),
+    "coverage": Command("coverage", "Measure how much of the scene's coverable surface the camera stops of "
+                                    "MISSION photograph."),
+    "fly": Command("fly", "Fly MISSION and report its flight time (the paper's cost c), distance and clearance."),
+    "show": Command("show", "Draw the scene, its roadmap and its tour: an interactive HTML page or a PNG.",
+                    "Inspect"),
+    "sitl": Command("sitl_cmd", "Run the built-in SITL quadrotor as a MAVLink vehicle until interrupted."),
+    "upload": Command("upload", "Upload MISSION to a MAVLink vehicle through MAVSDK, download it back and compare "
+                                "item by item."),
+}
+
+
+def _load_command(name: str):
+    """Import the module of command ``name`` (it registers itself on :data:`app`) and build its click command."""
+    importlib.import_module(f"{__package__}.{COMMANDS[name].module}")
+    for info in app.registered_commands:
+        if (info.name or typer.main.get_command_name(info.callback.__name__)) == name:
+            return typer.main.get_command_from_info(info, pretty_exceptions_short=app.pretty_exceptions_short,
+                                                    rich_markup_mode=app.rich_markup_mode)
+    raise LookupError(f"module {COMMANDS[name].module} registers no command {name!r}")
 
 
 class _OneLineErrors(typer.core.TyperGroup):
-    """Usage errors (a bad option value, a missing file) as one ``error:`` line, exit 2.
+    """Usage errors (a bad option value, a missing file) as one ``error:`` line, exit 2; commands loaded lazily.
 
-    Click draws a usage box for them; every other error of ours is one line,
-    so these are too.
+    Click draws a usage box for usage errors; every other error of ours is
+    one line, so these are too. The commands of :data:`COMMANDS` are listed
+    by their summaries and imported only when one of them runs.
     """
+
+    _listing = False
+
+    def list_commands(self, ctx):
+        return list(COMMANDS) + [n for n in self.commands if n not in COMMANDS]
+
+    def get_command(self, ctx, cmd_name):
+        cmd = self.commands.get(cmd_name)
+        if cmd is not None or cmd_name not in COMMANDS:
+            return cmd
+        entry = COMMANDS[cmd_name]
+        if self._listing:  # the help page needs only the name, the summary and the panel
+            return typer.core.TyperCommand(cmd_name, help=entry.summary, rich_help_panel=entry.panel)
+        self.commands[cmd_name] = cmd = _load_command(cmd_name)
+        return cmd
+
+    def format_help(self, ctx, formatter):
+        self._listing = True
+        try:
+            return super().format_help(ctx, formatter)
+        finally:
+            self._listing = False
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         if not standalone_mode:
