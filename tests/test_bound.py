@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -35,3 +37,53 @@ def test_close_to_the_straight_line_tour_on_many_points():
 def test_collinear_points_are_exact():
     p = np.c_[np.arange(6.0), np.zeros(6), np.zeros(6)]
     assert held_karp_bound(p, 10.0).value == pytest.approx(10.0)
+
+
+def test_any_multipliers_certify_a_bound_by_weak_duality():
+    """The certificate alone (no LP): random node values and non-negative cut values never exceed the optimum."""
+    from missionplan.planning.subtour import certificate
+
+    rng = np.random.default_rng(7)
+    for n in (5, 7, 9):
+        for _ in range(20):
+            p = rng.uniform(0, 20, (n, 3))
+            D = np.linalg.norm(p[:, None] - p[None], axis=2)
+            opt = _length(p, brute_force(np.rint(D * 1e6)))
+            cuts = [rng.random(n) < 0.5 for _ in range(3)]
+            u, y = rng.normal(0, 5, n), rng.uniform(0, 3, 3)
+            assert certificate(D, u, cuts, y) <= opt + 1e-6
+
+
+@pytest.mark.parametrize("n", [12, 30, 60])
+def test_the_subtour_lp_is_at_least_the_subgradient_ascent(n, monkeypatch):
+    """The LP is the best of all 1-tree bounds: never below what the old numba ascent reaches (LP_LIMIT 0)."""
+    import missionplan.planning.bound as bound
+
+    rng = np.random.default_rng(n)
+    for k in range(3):
+        p = rng.uniform(0, 50, (n, 3)) * ([1, 1, 0.1] if k == 1 else 1)
+        if k == 2:  # ties: a grid
+            p = np.c_[np.arange(n) % 6, np.arange(n) // 6, np.zeros(n)].astype(float) * 3.0
+        L = _length(p, lkh_euclidean(p))
+        lp = held_karp_bound(p, L, lkh_euclidean(p))
+        with monkeypatch.context() as m:
+            m.setattr(bound, "LP_LIMIT", 0)
+            ascent = held_karp_bound(p, L)
+        assert lp.method in ("held-karp (subtour LP)", "held-karp (optimal)") and ascent.method.startswith("held-karp")
+        assert ascent.value - 1e-6 <= lp.value <= L + 1e-9, (lp, ascent, L)
+
+
+def test_the_bridge_bound_is_tight():
+    from missionplan import load_scene
+
+    sc = load_scene(Path(__file__).resolve().parents[1] / "missions" / "bridge.yaml")
+    p = np.vstack([sc.depot[None], sc.points])
+    t = lkh_euclidean(p)
+    L = _length(p, t)
+    b = held_karp_bound(p, L, t)
+    assert 0.995 * L <= b.value <= L, (b, L)  # the 3000-step ascent reached 0.994
+
+
+def test_duplicate_points_keep_a_valid_bound():
+    p = np.array([[0, 0, 0], [1, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 1, 0]], float)
+    assert held_karp_bound(p, 4.0).value == pytest.approx(4.0, abs=1e-6)

@@ -11,7 +11,11 @@ For penalties ``pi`` on the nodes, a tour's length equals its length under
     L(pi) = (minimum 1-tree weight under d + pi) - 2 sum(pi)
 
 is at most the optimal tour for **any** ``pi`` (Held and Karp 1970, 1971).
-Subgradient ascent (``pi += t (degree - 2)``, Polyak steps towards the
+The best ``L`` over all ``pi`` is the value of the subtour LP. Up to
+:data:`LP_LIMIT` nodes that LP is solved directly
+(:mod:`missionplan.planning.subtour`: HiGHS with cut and pair generation,
+certified by weak duality over every pair; bridge: 0.995 of the
+straight-line tour in about 0.05 s, without numba). Beyond, subgradient ascent (``pi += t (degree - 2)``, Polyak steps towards the
 LKH straight-line tour as the target, halved after ``iterations / 30``
 iterations without a gain) raises it; the best ``L`` seen is reported
 (bridge: 0.994 of the straight-line tour; 1,441 random points: 0.997). Each 1-tree is exact (Prim over all pairs, O(n^2)), so the
@@ -27,7 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["TourBound", "held_karp_bound", "DENSE_LIMIT", "WORK", "MAX_ITERATIONS"]
+from .subtour import subtour_bound
+
+__all__ = ["TourBound", "held_karp_bound", "DENSE_LIMIT", "LP_LIMIT", "WORK", "MAX_ITERATIONS"]
+
+#: Nodes up to which the bound is the subtour LP's certificate (its dense pair matrices are O(n^2)).
+LP_LIMIT = 400
 
 #: Most subgradient iterations.
 MAX_ITERATIONS = 3000
@@ -46,7 +55,7 @@ class TourBound:
     iterations: int
 
 
-def held_karp_bound(points, upper: float) -> TourBound:
+def held_karp_bound(points, upper: float, tour=None) -> TourBound:
     """Lower bound on every closed tour through ``points`` (k, 3), metres.
 
     Parameters
@@ -56,6 +65,9 @@ def held_karp_bound(points, upper: float) -> TourBound:
     upper : float
         Length of some tour through them (the LKH straight-line tour): the
         ascent's target; the bound never exceeds it.
+    tour : sequence of int, optional
+        That tour, closed (``[0, ..., 0]``): its edges seed the LP's
+        candidate pairs (default: the points in their order).
     """
     pts = np.ascontiguousarray(points, dtype=float)
     n = len(pts)
@@ -64,6 +76,11 @@ def held_karp_bound(points, upper: float) -> TourBound:
         return TourBound(two, "exact", 0)
     if n > DENSE_LIMIT:
         return _nearest_neighbour_bound(pts)
+    if n <= LP_LIMIT:
+        D = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+        value, rounds, integral = subtour_bound(D, list(range(n)) + [0] if tour is None else tour)
+        return TourBound(float(min(value, upper)), "held-karp (optimal)" if integral else "held-karp (subtour LP)",
+                         rounds)
     from ._hk_kernel import one_tree  # numba code: compiled on first use, cached
 
     iters = int(min(MAX_ITERATIONS, max(1, WORK // (n * n))))

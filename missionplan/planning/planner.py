@@ -76,8 +76,9 @@ class Plan:
         plus climb and landing: a good obstacle-free tour, not a bound (the
         planned tour may come out shorter when LKH misses the optimum).
     bound_method : str
-        How ``lower_bound`` was computed ("held-karp", "held-karp (optimal)",
-        "two nearest neighbours", "exact").
+        How ``lower_bound`` was computed ("held-karp (subtour LP)" up to 400
+        points, "held-karp", "held-karp (optimal)", "two nearest neighbours",
+        "exact").
     legs : LegPlanner
         Plans a clear leg between any two of the depot and the points (the
         sortie splitter's return and re-entry legs use it). Its one state is
@@ -150,7 +151,7 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     seeds = np.random.SeedSequence(scene.planner.seed).spawn(len(zones) + 1)
     t = time.perf_counter()
     euclid, euclid_ring = euclidean_tour(scene)
-    bound = held_karp_bound(np.vstack([scene.depot[None], scene.points]), euclid)
+    bound = held_karp_bound(np.vstack([scene.depot[None], scene.points]), euclid, np.r_[euclid_ring, 0])
     bound_time = time.perf_counter() - t
     if method == "hierarchical":
         tick = (lambda done, total: progress("zones", done, total)) if progress else None
