@@ -45,11 +45,17 @@ def _write(tmp_path, text: str) -> Path:
 
 
 def test_a_long_list_is_refused_while_reading(tmp_path):
-    """D8: 150,000 points (3 MB here; 2.5 million in the reproducer): refused at entry 50,000, not after the parse."""
-    body = "".join(f"  - [{i % 97}.5, 3.5, 4.5]\n" for i in range(150_000))
-    p = _write(tmp_path, "missionplan: 1\nstart: [0, 0, 0]\ninspection_points:\n" + body)
-    with pytest.raises(SceneError, match=r"line 50004, .*inspection_points: a list of more than 50000"):
-        load_scene(p)
+    """D8 at the real limit: 200,001 points (7 MB here; 2.5 million in the reproducer), one line, nothing written.
+
+    The same refusal with the limit patched, by both ways of reading (the byte
+    count and the composer), is in tests/test_scene_yaml.py.
+    """
+    row = "  - [12.345678, 23.456789, 4.5678]\n"
+    p = _write(tmp_path, "missionplan: 1\nstart: [0, 0, 0]\ninspection_points:\n" + row * 210_000)
+    out = tmp_path / "x.plan"
+    line = one_line_error(_cli("build", p, "-o", out))
+    assert line == f"error: {p}: line 200004, column 5: inspection_points: a list of more than 200000 entries"
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("text, field", [("name: NO", "NO"), ("name: yes", "yes"), ("name: off", "off")])
