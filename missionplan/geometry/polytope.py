@@ -361,9 +361,19 @@ class ObstacleSet:
         return len(self.polytopes)
 
 
-def _near_box(lo_pts: np.ndarray, hi_pts: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float) -> np.ndarray:
-    """Which query boxes overlap the box lo..hi grown by margin."""
-    return np.all(lo_pts <= hi + margin, axis=1) & np.all(hi_pts >= lo - margin, axis=1)
+def _near_box(lo_cols: np.ndarray, hi_cols: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float) -> np.ndarray:
+    """Which query boxes overlap the box lo..hi grown by margin; the query corners by axis, (3, m) each.
+
+    Six comparisons of contiguous columns: several times faster than
+    ``np.all(..., axis=1)`` over (m, 3) rows, the same booleans.
+    """
+    top, bottom = hi + margin, lo - margin
+    out = lo_cols[0] <= top[0]
+    for k in range(3):
+        if k:
+            out &= lo_cols[k] <= top[k]
+        out &= hi_cols[k] >= bottom[k]
+    return out
 
 
 #: Above this many obstacles, box overlaps come from a k-d tree, not a scan per obstacle.
@@ -382,8 +392,9 @@ def _overlaps(obstacles: "ObstacleSet", lo_q: np.ndarray, hi_q: np.ndarray, marg
     if not len(lo_q) or not n_obs:
         return
     if n_obs <= _TREE_FROM:
+        lo_cols, hi_cols = np.ascontiguousarray(lo_q.T), np.ascontiguousarray(hi_q.T)
         for i in range(n_obs):
-            near = np.flatnonzero(_near_box(lo_q, hi_q, obstacles.lower[i], obstacles.upper[i], margin))
+            near = np.flatnonzero(_near_box(lo_cols, hi_cols, obstacles.lower[i], obstacles.upper[i], margin))
             if len(near):
                 yield i, near
         return
