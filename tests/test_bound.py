@@ -87,3 +87,17 @@ def test_the_bridge_bound_is_tight():
 def test_duplicate_points_keep_a_valid_bound():
     p = np.array([[0, 0, 0], [1, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 1, 0]], float)
     assert held_karp_bound(p, 4.0).value == pytest.approx(4.0, abs=1e-6)
+
+
+def test_a_failed_lp_falls_back_to_the_ascent(monkeypatch):
+    import missionplan.planning.subtour as subtour
+
+    def fail(self):
+        raise RuntimeError("subtour LP: kNotset")
+
+    monkeypatch.setattr(subtour._LP, "solve", fail)
+    p = np.random.default_rng(3).uniform(0, 20, (8, 3))
+    D = np.linalg.norm(p[:, None] - p[None], axis=2)
+    opt = _length(p, brute_force(np.rint(D * 1e6)))
+    b = held_karp_bound(p, opt * 1.2)
+    assert b.method in ("held-karp", "held-karp (optimal)") and 0.9 * opt <= b.value <= opt + 1e-6

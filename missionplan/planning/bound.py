@@ -78,9 +78,13 @@ def held_karp_bound(points, upper: float, tour=None) -> TourBound:
         return _nearest_neighbour_bound(pts)
     if n <= LP_LIMIT:
         D = np.linalg.norm(pts[:, None] - pts[None], axis=2)
-        value, rounds, integral = subtour_bound(D, list(range(n)) + [0] if tour is None else tour)
-        return TourBound(float(min(value, upper)), "held-karp (optimal)" if integral else "held-karp (subtour LP)",
-                         rounds)
+        try:
+            value, rounds, integral = subtour_bound(D, list(range(n)) + [0] if tour is None else tour)
+        except RuntimeError:  # HiGHS did not reach an optimum (never seen): the ascent below still proves a bound
+            pass
+        else:
+            return TourBound(float(min(value, upper)), "held-karp (optimal)" if integral else "held-karp (subtour LP)",
+                             rounds)
     from ._hk_kernel import one_tree  # numba code: compiled on first use, cached
 
     iters = int(min(MAX_ITERATIONS, max(1, WORK // (n * n))))
