@@ -31,7 +31,7 @@ from .stages import Clock, connected_roadmap, scene_region, smoothed_legs
 from ..tsp import closed_tour, hamiltonian_path
 from .cost import simulated_zone_legs
 
-__all__ = ["ZoneResult", "plan_zone", "zone_stage", "global_stage", "visiting_order", "ring_path", "Weights",
+__all__ = ["ZoneResult", "plan_zone", "zone_stage", "global_stage", "visiting_order", "reorder", "ring_path", "Weights",
            "REFINE_WINDOW", "NEAR_RADII"]
 
 #: Largest number of points LKH re-orders in one instance; longer tours are
@@ -245,7 +245,7 @@ def visiting_order(scene, weights: Weights, units, euclid_ring, solver, say, run
         candidates.append(euclid_ring)
     best = min(candidates, key=weights.ring_cost)
     say("refining the visiting order")
-    candidates.append(_reorder(weights, best, solver, run))
+    candidates.append(reorder(weights, best, solver, run))
     return min(candidates, key=weights.ring_cost)
 
 
@@ -278,7 +278,7 @@ def _unit_tour(weights: Weights, units, solver) -> np.ndarray:
     return np.asarray(seq)
 
 
-def _reorder(weights: Weights, seq: np.ndarray, solver, run=None) -> np.ndarray:
+def reorder(weights: Weights, seq: np.ndarray, solver, run=None) -> np.ndarray:
     """LKH over all points of a ring; beyond :data:`REFINE_WINDOW` points, in windows.
 
     Two passes of disjoint windows of ``REFINE_WINDOW - 1`` points, one

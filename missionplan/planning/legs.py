@@ -55,7 +55,9 @@ class LegCache:
     Kept apart from the planner's inputs (scene, roadmap, closure), which
     never change, so that the one mutable part is named and visible, as
     Shapely's ``prepare`` makes a geometry's index explicit. It is not a
-    pure memo: a leg smoothed in a batch can differ slightly from the same
+    pure memo: it also holds the legs :mod:`missionplan.planning.resample`
+    shortened, zone legs among them, which take precedence over the zones'
+    own. And a leg smoothed in a batch can differ slightly from the same
     leg smoothed alone (``tighten`` stops after rounds counted over the
     batch), so a plan keeps the cache its refinement warmed, and the sortie
     split and VRP read those same legs; a fresh cache could change sortie
@@ -69,6 +71,10 @@ class LegCache:
 
     def __len__(self) -> int:
         return len(self._legs)
+
+    def items(self):
+        """``((lo, hi), polyline from lo to hi)`` for every leg kept."""
+        return self._legs.items()
 
     def get(self, a: int, b: int) -> np.ndarray | None:
         """The leg from ``a`` to ``b`` (reversed if stored the other way), or None."""
@@ -85,9 +91,10 @@ class LegCache:
 class LegPlanner:
     """Clear legs between any two of the depot (``-1``) and the inspection points.
 
-    Inside a zone a leg is the zone's smoothed leg; anything else is the
-    shortest path on the global (or flat) roadmap, whose terminals are the
-    depot and every point, smoothed. ``closure`` is a
+    A leg in ``cache`` comes from there; otherwise inside a zone a leg is
+    the zone's smoothed leg, and anything else is the shortest path on the
+    global (or flat) roadmap, whose terminals are the depot and every
+    point, smoothed. ``closure`` is a
     :class:`~missionplan.planning.paths.Closure` or a
     :class:`~missionplan.planning.nearpaths.NearClosure`: anything with
     ``chains(pairs)`` giving roadmap node chains between terminals. Legs
@@ -121,10 +128,10 @@ class LegPlanner:
             a, b = int(a), int(b)
             if a == b:
                 out[k] = (self.scene.depot if a < 0 else self.scene.points[a])[None].copy()
-            elif a >= 0 and b >= 0 and self.where is not None and self.where[a] == self.where[b]:
-                out[k] = self.zone_legs[self.where[a]].leg(self.local[a], self.local[b])
             elif (pl := self.cache.get(a, b)) is not None:
                 out[k] = pl
+            elif a >= 0 and b >= 0 and self.where is not None and self.where[a] == self.where[b]:
+                out[k] = self.zone_legs[self.where[a]].leg(self.local[a], self.local[b])
             else:
                 todo.append(k)
         if todo:

@@ -34,6 +34,7 @@ from .hierarchy import (NEAR_RADII, REFINE_WINDOW, global_stage, ring_path, visi
 from .legs import LegCache, LegPlanner, Legs, RoadmapView
 from .parallel import zone_runner
 from .paths import polyline_length, shortest_path_closure, tighten
+from .resample import improve_ring
 from .roadmap import sample_free_points
 from .stages import DENSIFY_ROUNDS, Clock, connected_roadmap, scene_region, smoothed_legs
 from ..tsp import closed_tour, lkh_euclidean
@@ -191,6 +192,11 @@ def _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run, tic
         where[zone.points] = z
         local[zone.points] = np.arange(len(zone.points))
     legplanner = LegPlanner(scene, grm, closure, where, local, [r.legs for r in results])
+    if scene.planner.refine and scene.planner.cost != "simulated":  # simulated: zone legs chosen by flight time
+        say("re-planning the flown legs")
+        # One more child of the plan's seed, after the zones' and the global roadmap's (theirs unchanged).
+        rng = np.random.default_rng(np.random.SeedSequence(scene.planner.seed).spawn(len(zones) + 2)[-1])
+        seq = improve_ring(scene, legplanner, weights, seq, rng, clock, solver, run)
     path, labels = ring_path(legplanner, seq, clock)
     views = [r.view for r in results] + [RoadmapView("global", grm.nodes, grm.edges, grm.n_terminals)]
     return path, labels, views, legplanner

@@ -107,8 +107,10 @@ class PlannerParams:
     cost : edge weight of the TSPs: ``"distance"`` (default), ``"time"``
         (trapezoidal speed profile) or ``"simulated"`` (the quadrotor model).
     refine : after the hierarchical tour, re-order all points with LKH over
-        the legs already computed, and keep the result if shorter (beyond
-        the paper; ``false`` gives the paper's plain Algorithm 1).
+        the legs already computed, and keep the result if shorter; then
+        re-plan the flown legs on local denser roadmaps
+        (:mod:`missionplan.planning.resample`; not with ``cost: simulated``)
+        (beyond the paper; ``false`` gives the paper's plain Algorithm 1).
     """
 
     intermediate_points: int = 1000
