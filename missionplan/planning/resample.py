@@ -6,7 +6,7 @@ chain bends through whatever samples happen to lie near it, and smoothing
 keeps the corners it has. Once the visiting order is known, only the legs
 that will be flown matter. :func:`local_legs` re-plans each bent leg on a
 roadmap of its own: :data:`LOCAL_SAMPLES` fresh free samples in the leg's
-bounding box grown by half an ``edge_radius`` (far denser than the zone's),
+bounding box grown by half an ``edge_radius`` (denser than the zone's),
 the old leg's vertices, edges to the :data:`LOCAL_NEIGHBOURS` nearest nodes
 and from both ends to every node, each segment tested for clearance
 exactly; the shortest path is smoothed like every other leg and replaces
@@ -15,9 +15,11 @@ left alone.
 
 :func:`improve_ring` applies it to the legs of a visiting order. On small
 scenes (at most :data:`REORDER_UP_TO` points) it also re-plans the bent legs
-to each point's :data:`NEAR_LEGS` nearest neighbours, lets LKH re-order the
-points with the shortened lengths, and re-plans the legs the new order flies
-(at most :data:`ROUNDS` rounds). Larger scenes get the flown legs only: one
+to each point's :data:`NEAR_LEGS` nearest neighbours, with
+:data:`SMALL_SAMPLES` samples a leg (fewer when a round would draw more
+than :data:`SAMPLE_BUDGET`) and tightened, lets LKH re-order the points
+with the shortened lengths, and re-plans the legs the new order flies (at
+most :data:`ROUNDS` rounds). Larger scenes get the flown legs only: one
 more LKH over all points is not worth its time there.
 """
 
@@ -39,20 +41,26 @@ from .paths import polyline_length, smooth_chains, tighten, walk_predecessors
 from .roadmap import sample_free_points
 
 __all__ = ["local_legs", "improve_ring", "LOCAL_SAMPLES", "LOCAL_NEIGHBOURS", "NEAR_LEGS", "REORDER_UP_TO", "ROUNDS",
-           "BATCH"]
+           "BATCH", "SMALL_SAMPLES", "SAMPLE_BUDGET"]
 
-#: Fresh free samples in each re-planned leg's box.
+#: Fresh free samples in each re-planned leg's box (scenes that only re-plan their flown legs).
 LOCAL_SAMPLES = 200
+#: The same on scenes that also re-order (at most :data:`REORDER_UP_TO` points), within :data:`SAMPLE_BUDGET`.
+SMALL_SAMPLES = 1200
+#: Fresh samples one round of a re-ordering scene draws at most, over all its bent legs (about a second).
+SAMPLE_BUDGET = 60_000
 #: Each local node's nearest nodes it gets a candidate edge to.
 LOCAL_NEIGHBOURS = 12
 #: Per point, the legs to this many nearest others (by weight) re-planned before re-ordering.
-NEAR_LEGS = 6
+NEAR_LEGS = 4
 #: Scenes up to this many points also re-order after re-planning (one more LKH over all points).
 REORDER_UP_TO = 100
 #: Re-plan / re-order rounds at most.
 ROUNDS = 3
-#: Legs whose local roadmaps are searched together (Dijkstra's dense output is BATCH x their nodes).
+#: Legs whose local roadmaps are searched together at most.
 BATCH = 64
+#: Dijkstra's dense output per batch (sources x nodes of the batch) at most; fewer legs per batch above it.
+BATCH_ENTRIES = 1_000_000
 
 
 def local_legs(polylines, obstacles, clearance: float, rng: np.random.Generator, *, pad: float,
@@ -64,12 +72,14 @@ def local_legs(polylines, obstacles, clearance: float, rng: np.random.Generator,
     Polylines of one or two vertices are returned as they are. ``taut``
     also tightens the new legs before they are compared (the final tour is
     tightened anyway; a re-ordering wants the tightened lengths). Legs go in
-    batches of :data:`BATCH` (memory stays flat however many there are).
+    batches of at most :data:`BATCH`, fewer with many samples (memory stays
+    flat however many legs there are); the result does not depend on it.
     """
     out = [np.asarray(p, float) for p in polylines]
     todo = [k for k, p in enumerate(out) if len(p) > 2]
-    for b in range(0, len(todo), BATCH):
-        batch = todo[b : b + BATCH]
+    size = max(1, min(BATCH, int((BATCH_ENTRIES / (samples + 2)) ** 0.5)))
+    for b in range(0, len(todo), size):
+        batch = todo[b : b + size]
         graphs = [_local_graph(out[k], obstacles, clearance, rng, pad, floor, samples, neighbours) for k in batch]
         found, chains = _shortest(graphs, obstacles, clearance)
         smooth = smooth_chains(chains, obstacles, clearance)
@@ -170,8 +180,12 @@ def _replan(scene, legplanner: LegPlanner, pairs, rng, taut: bool = False) -> di
         return {}
     old = legplanner.legs(pairs)
     floor = -np.inf if scene.ground is None else scene.ground + scene.vehicle.clearance
+    samples = LOCAL_SAMPLES
+    if taut:  # a re-ordering scene: denser, within the budget
+        bent = max(1, sum(len(pl) > 2 for pl in old))
+        samples = max(LOCAL_SAMPLES, min(SMALL_SAMPLES, SAMPLE_BUDGET // bent))
     new = local_legs(old, scene.obstacle_set, scene.vehicle.clearance, rng,
-                     pad=0.5 * scene.planner.edge_radius, floor=floor, taut=taut)
+                     pad=0.5 * scene.planner.edge_radius, floor=floor, taut=taut, samples=samples)
     shorter = {}
     for (a, b), before, after in zip(pairs, old, new):
         if after is not before and not np.array_equal(after, before):
