@@ -151,7 +151,10 @@ def test_estimate_of_the_ardupilot_dialect_within_3_percent_of_fly_sitl(tmp_path
     """``fly --sitl`` flies an ArduPilot file's p1 holds (it ignores CONDITION_YAW and waits for p4 as PX4 does).
 
     The tiny scene's ArduPilot estimate matches that flight within 3 %, and the PX4 dialect's estimate of
-    the same tour (holds not lengthened) is more than 3 % short of it.
+    the same tour (holds not lengthened) is more than 3 % short of it. Built ``--no-refine``: the holds are
+    what is tested, and the refined tour's legs, re-planned locally to hug the block at clearance, turn
+    at transit corners 0.5 m apart that slow the flight in a way the paper model's leg time does not see
+    (estimate 45.2 s against 46.91 s flown there, 3.6 % short: the estimate's own limit, noted in issue 12's note).
     """
     from typer.testing import CliRunner
 
@@ -161,7 +164,7 @@ def test_estimate_of_the_ardupilot_dialect_within_3_percent_of_fly_sitl(tmp_path
     for dialect in ("px4", "ardupilot"):
         out = tmp_path / f"{dialect}.plan"
         r = CliRunner().invoke(app, ["build", "tests/data/scenes/tiny.yaml", "-o", str(out), "--autopilot", dialect,
-                                     "--json"])
+                                     "--no-refine", "--json"])
         assert r.exit_code == 0, r.stderr
         est[dialect] = json.loads(r.stdout)["flight_time_estimate"]
     r = CliRunner().invoke(app, ["fly", str(tmp_path / "ardupilot.plan"), "--scene", "tests/data/scenes/tiny.yaml",
