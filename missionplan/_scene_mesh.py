@@ -23,9 +23,10 @@ from . import _scene_parse as P
 from .errors import SceneError
 from .geometry.decompose import decompose
 from .geometry.mesh import load_mesh
-from .geometry.polytope import ObstacleSet, point_distance, points_clearance_ok
+from .geometry.polytope import point_distance
+from .geometry.obstacles import ObstacleSet, points_clearance_ok
 from .geometry.meshdist import triangle_index
-from .geometry.polytope import segments_clearance_ok
+from .geometry.obstacles import segments_clearance_ok
 
 __all__ = ["MeshField", "mesh_obstacle", "check_mesh_clearance", "MESH_KEYS"]
 

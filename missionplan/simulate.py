@@ -16,7 +16,8 @@ import numpy as np
 
 from .errors import MissionFileError, SafetyError
 from .export.items import item_stops
-from .geometry.polytope import ObstacleSet, point_distance
+from .geometry.polytope import point_distance
+from .geometry.obstacles import ObstacleSet
 
 __all__ = [
     "SAFETY_FRACTION",

@@ -14,7 +14,8 @@ from typer.testing import CliRunner
 
 from missionplan.cli import app
 from missionplan.errors import SafetyError
-from missionplan.geometry.polytope import ObstacleSet, box
+from missionplan.geometry.polytope import box
+from missionplan.geometry.obstacles import ObstacleSet
 from missionplan.planning.paths import tighten
 from missionplan.verify.certify import certify_polyline
 from missionplan.verify.legs import fcl_leg_distances

@@ -13,7 +13,7 @@ from missionplan.mission.estimate import rest_to_rest_time
 from missionplan.simulate import simulated_leg_times
 from missionplan.mission import from_plan
 from missionplan.planning.planner import plan
-from missionplan.geometry.polytope import segments_clearance_ok
+from missionplan.geometry.obstacles import segments_clearance_ok
 from missionplan.planning.roadmap import Roadmap
 from missionplan.scene import load_scene
 from missionplan.verify.legs import assert_mission_clear, assert_visits_once

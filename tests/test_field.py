@@ -204,7 +204,7 @@ def test_planned_tiny_tour_split_in_sorties_passes_check(tiny_scene):
     Mission that check passes (legs clear, within the battery, by the same estimate)."""
     from missionplan.mission import from_plan
     from missionplan.planning.planner import plan
-    from missionplan.geometry.polytope import segments_clearance_ok
+    from missionplan.geometry.obstacles import segments_clearance_ok
 
     p = plan(tiny_scene)
     path, pp = np.asarray(p.path), np.asarray(p.path_point)

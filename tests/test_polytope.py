@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from missionplan.geometry import obstacles as O
 from missionplan.geometry import polytope as P
 from missionplan.verify.legs import fcl_leg_distances
 
@@ -110,23 +111,24 @@ def test_from_halfspaces_refuses_unbounded_or_empty(A, b):
         P.from_halfspaces(A, b)
 
 
-def test_clearance_ok_functions_match_exact_distances(hull):
+def test_clearance_ok_functions_match_exact_distances(hull, monkeypatch):
+    monkeypatch.setattr(P, "PAIR_BUDGET", 997)  # many small blocks: the block seams must not matter
     rng = np.random.default_rng(5)
     polys = [hull, P.box([5, 5, 0], [7, 6, 4]), P.box([-5, 3, 1], [-4, 4, 2])]
-    obs = P.ObstacleSet.of(polys)
+    obs = O.ObstacleSet.of(polys)
     c = 0.8
     x = rng.uniform(-7, 9, size=(4000, 3))
     exact = np.min([P.point_distance(x, q) for q in polys], axis=0)
-    ok = P.points_clearance_ok(obs, x, c)
+    ok = O.points_clearance_ok(obs, x, c)
     np.testing.assert_array_equal(ok, exact >= c)
     assert ok.sum() > 100 and (~ok).sum() > 100
     # points just outside the clearance near box corners (where face push-out is wrong)
     corner = np.array([7.0, 6.0, 4.0]) + (c + 1e-6) * np.ones(3) / np.sqrt(3)
-    assert P.points_clearance_ok(obs, [corner], c)[0]
+    assert O.points_clearance_ok(obs, [corner], c)[0]
     Pa = rng.uniform(-7, 9, size=(1500, 3))
     Qa = Pa + rng.normal(size=(1500, 3)) * 1.5
     exact_s = np.min([P.segment_distance(Pa, Qa, q) for q in polys], axis=0)
-    ok_s = P.segments_clearance_ok(obs, Pa, Qa, c, chunk=97)
+    ok_s = O.segments_clearance_ok(obs, Pa, Qa, c)
     np.testing.assert_array_equal(ok_s, exact_s >= c)
     assert ok_s.sum() > 100 and (~ok_s).sum() > 50
     # independent: fcl on the same segments

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..geometry.polytope import points_clearance_ok
+from ..geometry.obstacles import points_clearance_ok
 from .occlusion import Occluders, occluders
 from .spec import DEFAULT_HFOV, DEFAULT_VFOV
 

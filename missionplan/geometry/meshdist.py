@@ -26,7 +26,7 @@ import weakref
 
 import numpy as np
 
-from .polytope import _point_segment, segment_segment_distance
+from .kernels import point_triangle_distance, segment_triangle_distance
 from .fclshapes import fcl_segment
 
 __all__ = ["TriangleIndex", "triangle_index", "point_triangle_distance", "segment_triangle_distance"]
@@ -43,47 +43,6 @@ def triangle_index(mesh) -> "TriangleIndex":
 
 #: Radius of the capsule / sphere standing for a query in fcl, metres (added back).
 _RADIUS = 1e-5
-
-
-def point_triangle_distance(x: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """Exact distance of points ``x`` (..., 3) to triangles ``tri`` (..., 3, 3), broadcast."""
-    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
-    n = np.cross(b - a, c - a)
-    nn = np.linalg.norm(n, axis=-1, keepdims=True)
-    unit = n / np.where(nn > 0, nn, 1.0)
-    h = np.einsum("...i,...i->...", x - a, unit)
-    proj = x - h[..., None] * unit
-    inside = nn[..., 0] > 0
-    for p, q in ((a, b), (b, c), (c, a)):
-        inside = inside & (np.einsum("...i,...i->...", np.cross(q - p, proj - p), unit) >= 0)
-    edge = np.minimum.reduce([_point_segment(x, p, q)[1] for p, q in ((a, b), (b, c), (c, a))])
-    return np.where(inside, np.minimum(np.abs(h), edge), edge)
-
-
-def _crosses(p: np.ndarray, q: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """Whether segments p-q meet triangles ``tri`` (Moller-Trumbore on the segment's parameter)."""
-    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
-    d = q - p
-    e1, e2 = b - a, c - a
-    h = np.cross(d, e2)
-    det = np.einsum("...i,...i->...", e1, h)
-    ok = np.abs(det) > 1e-15
-    inv = 1.0 / np.where(ok, det, 1.0)
-    s = p - a
-    u = inv * np.einsum("...i,...i->...", s, h)
-    qv = np.cross(s, e1)
-    v = inv * np.einsum("...i,...i->...", d, qv)
-    t = inv * np.einsum("...i,...i->...", e2, qv)
-    return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
-
-
-def segment_triangle_distance(p: np.ndarray, q: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """Exact distance of segments p-q (..., 3) to triangles ``tri`` (..., 3, 3), broadcast."""
-    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
-    d = np.minimum(point_triangle_distance(p, tri), point_triangle_distance(q, tri))
-    for e0, e1 in ((a, b), (b, c), (c, a)):
-        d = np.minimum(d, segment_segment_distance(p, q, e0, e1))
-    return np.where(_crosses(p, q, tri), 0.0, d)
 
 
 class TriangleIndex:

@@ -19,38 +19,46 @@ prefilter and decide the rest with exact Euclidean distances:
   surface edges. (A closest pair between a disjoint segment and a convex
   polytope is always an endpoint-to-surface pair or a segment-to-edge pair.)
 
-:class:`ObstacleSet` is the prepared form of many polytopes (stacked face
-planes and bounding boxes), built once per scene, like Shapely's
-``prepare``; the bulk queries :func:`points_clearance_ok` and
-:func:`segments_clearance_ok` run over all candidates in numpy.
+Polytopes with many faces also get :func:`shells`, few-faced inner and
+outer approximations that decide most clearance queries cheaply; every
+exact query works in blocks of about :data:`PAIR_BUDGET` pairs, so memory
+stays bounded whatever the face count. The bulk queries over many
+obstacles live in :mod:`missionplan.geometry.obstacles`.
 """
 
 from __future__ import annotations
 
+import itertools
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError, cKDTree
 
+from .kernels import clip_hits, point_segment, point_triangle_distance, segment_segment_distance
+from .kernels import segment_triangle_distance
+
 __all__ = [
     "Polytope",
     "box",
     "from_vertices",
     "from_halfspaces",
-    "ObstacleSet",
     "point_distance",
     "closest_points",
     "segment_distance",
     "polytope_distance",
-    "points_clearance_ok",
-    "segments_clearance_ok",
     "segment_segment_distance",
     "segments_meet",
+    "shells",
+    "polytopes_within",
+    "PAIR_BUDGET",
+    "MANY_FACES",
+    "step_for",
+    "clip_blocks",
+    "near_point_distance",
+    "near_segment_distance",
 ]
-
-_TOL = 1e-9
-
 
 @dataclass(frozen=True, eq=False)
 class Polytope:
@@ -103,7 +111,11 @@ class Polytope:
     def contains(self, points: np.ndarray, tol: float = 0.0) -> np.ndarray:
         """Whether each point lies inside or on the surface (within ``tol``)."""
         points = np.atleast_2d(np.asarray(points, float))
-        return (points @ self.A.T - self.b).max(axis=1) <= tol
+        step = max(1, (1 << 20) // len(self.b))
+        if len(points) <= step:
+            return (points @ self.A.T - self.b).max(axis=1) <= tol
+        return np.concatenate([(points[i : i + step] @ self.A.T - self.b).max(axis=1) <= tol
+                               for i in range(0, len(points), step)])
 
 
 def box(lower, upper) -> Polytope:
@@ -190,16 +202,6 @@ def from_halfspaces(A, b) -> Polytope:
 # ----------------------------------------------------------------------------
 
 
-def _point_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray):
-    """Closest points on segments a-b (broadcast) to points, and distances."""
-    ab = b - a
-    denom = np.einsum("...i,...i->...", ab, ab)
-    t = np.einsum("...i,...i->...", points - a, ab) / np.where(denom > 0, denom, 1.0)
-    t = np.clip(t, 0.0, 1.0)
-    c = a + t[..., None] * ab
-    return c, np.linalg.norm(points - c, axis=-1)
-
-
 def closest_points(points, poly: Polytope) -> tuple[np.ndarray, np.ndarray]:
     """Exact nearest surface point of ``poly`` and distance, for each point.
 
@@ -214,9 +216,27 @@ def closest_points(points, poly: Polytope) -> tuple[np.ndarray, np.ndarray]:
     if poly.is_box:
         c = np.clip(x, poly.lower, poly.upper)
         return c, np.linalg.norm(x - c, axis=1)
+    step = step_for(len(poly.edges) + len(poly.triangles))
+    if len(x) <= step:
+        return _closest_block(x, poly)
+    parts = [_closest_block(x[i : i + step], poly) for i in range(0, len(x), step)]
+    return np.vstack([c for c, _ in parts]), np.concatenate([d for _, d in parts])
+
+
+#: Pairwise evaluations (queries x features) held in memory at once by the exact queries.
+PAIR_BUDGET = 1 << 20
+
+
+def step_for(features: int) -> int:
+    """Queries per block so that a block holds about :data:`PAIR_BUDGET` pairs."""
+    return max(1, PAIR_BUDGET // max(features, 1))
+
+
+def _closest_block(x: np.ndarray, poly: Polytope) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`closest_points` of one block of points (all pairs with the edges and triangles)."""
     V = poly.vertices
     ea, eb = V[poly.edges[:, 0]], V[poly.edges[:, 1]]
-    c, d = _point_segment(x[:, None, :], ea[None], eb[None])  # (n, e, 3), (n, e)
+    c, d = point_segment(x[:, None, :], ea[None], eb[None])  # (n, e, 3), (n, e)
     k = d.argmin(axis=1)
     best_d = d[np.arange(len(x)), k]
     best_c = c[np.arange(len(x)), k]
@@ -246,228 +266,201 @@ def point_distance(points, poly: Polytope) -> np.ndarray:
     return closest_points(points, poly)[1]
 
 
-def segment_segment_distance(p1, q1, p2, q2) -> np.ndarray:
-    """Distance between segments p1-q1 and p2-q2, broadcast over leading axes.
-
-    The clamped closest-point construction for two segments (Ericson,
-    *Real-Time Collision Detection*, 5.1.9), vectorised.
-    """
-    d1 = q1 - p1
-    d2 = q2 - p2
-    r = p1 - p2
-    a = np.einsum("...i,...i->...", d1, d1)
-    e = np.einsum("...i,...i->...", d2, d2)
-    f = np.einsum("...i,...i->...", d2, r)
-    c = np.einsum("...i,...i->...", d1, r)
-    bb = np.einsum("...i,...i->...", d1, d2)
-    a, e, f, c, bb = np.broadcast_arrays(a, e, f, c, bb)
-    pa = a > _TOL  # segment 1 is not a point
-    pe = e > _TOL  # segment 2 is not a point
-    safe_a = np.where(pa, a, 1.0)
-    safe_e = np.where(pe, e, 1.0)
-    denom = a * e - bb * bb
-    general = np.where(denom > _TOL * a * e, (bb * f - c * e) / np.where(denom > 0, denom, 1.0), 0.0)
-    s = np.clip(general, 0.0, 1.0)
-    t = (bb * s + f) / safe_e
-    s = np.where(t < 0, np.clip(-c / safe_a, 0.0, 1.0), np.where(t > 1, np.clip((bb - c) / safe_a, 0.0, 1.0), s))
-    t = np.clip(t, 0.0, 1.0)
-    # Degenerate cases: a point against a segment, or two points.
-    s = np.where(pe, s, np.clip(-c / safe_a, 0.0, 1.0))
-    t = np.where(pe, t, 0.0)
-    t = np.where(pa, t, np.clip(f / safe_e, 0.0, 1.0))
-    s = np.where(pa, s, 0.0)
-    c1 = p1 + s[..., None] * d1
-    c2 = p2 + t[..., None] * d2
-    return np.linalg.norm(c1 - c2, axis=-1)
-
-
-def _clip_hits(P: np.ndarray, Q: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Whether each segment P-Q meets ``{x : A x <= b}`` (parametric clipping)."""
-    d = Q - P
-    num = b[None, :] - P @ A.T  # need  (A d) t <= num
-    den = d @ A.T
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = num / den
-    lo = np.where(den < -_TOL, t, -np.inf).max(axis=1)
-    hi = np.where(den > _TOL, t, np.inf).min(axis=1)
-    parallel_out = ((np.abs(den) <= _TOL) & (num < 0)).any(axis=1)
-    lo = np.maximum(lo, 0.0)
-    hi = np.minimum(hi, 1.0)
-    return (lo <= hi) & ~parallel_out
-
-
 def segments_meet(P, Q, poly: Polytope) -> np.ndarray:
     """Whether each segment P[i]-Q[i] meets the polytope (touching counts), by exact clipping."""
-    P = np.atleast_2d(np.asarray(P, float))
-    Q = np.atleast_2d(np.asarray(Q, float))
-    return _clip_hits(P, Q, poly.A, poly.b)
+    return clip_blocks(np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(Q, float)), poly.A, poly.b)
+
+
+def clip_blocks(P: np.ndarray, Q: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`~missionplan.geometry.kernels.clip_hits` in blocks of about :data:`PAIR_BUDGET` pairs."""
+    if not len(P):
+        return np.zeros(0, bool)
+    step = step_for(len(b))
+    return np.concatenate([clip_hits(P[i : i + step], Q[i : i + step], A, b) for i in range(0, len(P), step)])
 
 
 def segment_distance(P, Q, poly: Polytope) -> np.ndarray:
     """Exact distance of each segment P[i]-Q[i] to the polytope (0 if it meets it)."""
     P = np.atleast_2d(np.asarray(P, float))
     Q = np.atleast_2d(np.asarray(Q, float))
+    step = step_for(len(poly.box_edges) + len(poly.b))
+    if len(P) <= step:
+        return _segment_block(P, Q, poly)
+    return np.concatenate([_segment_block(P[i : i + step], Q[i : i + step], poly) for i in range(0, len(P), step)])
+
+
+def _segment_block(P: np.ndarray, Q: np.ndarray, poly: Polytope) -> np.ndarray:
+    """:func:`segment_distance` of one block of segments."""
     V = poly.vertices
     edges = poly.box_edges
     ea, eb = V[edges[:, 0]], V[edges[:, 1]]
     de = segment_segment_distance(P[:, None], Q[:, None], ea[None], eb[None]).min(axis=1)
     d = np.minimum(np.minimum(point_distance(P, poly), point_distance(Q, poly)), de)
-    return np.where(_clip_hits(P, Q, poly.A, poly.b), 0.0, d)
+    return np.where(clip_hits(P, Q, poly.A, poly.b), 0.0, d)
 
 
 def polytope_distance(p1: Polytope, p2: Polytope) -> float:
-    """Exact distance between two convex polytopes (0 if they meet)."""
+    """Exact distance between two convex polytopes (0 if they meet).
+
+    The nearest pair is a vertex and a face, or two edges, or (when they
+    meet) an edge of one crossing the other. With many faces only the
+    features that can be within an upper bound ``u`` (the distance of the
+    inner :func:`shells`) are measured: for any unit ``n``, a point of
+    ``p1`` within ``u`` of ``p2`` has ``n . x >= min(n . p2) - u``, and
+    with ``n`` the fixed direction that best separates the two that leaves
+    a thin slab of each.
+    """
+    s1, s2 = shells(p1), shells(p2)
+    if s1 is None and s2 is None:
+        return _dense_polytope_distance(p1, p2)
+    upper = _dense_polytope_distance(p1 if s1 is None else s1[0], p2 if s2 is None else s2[0])
+    if upper == 0.0:  # the inner shells meet, so do the polytopes
+        return 0.0
+    D = _sphere_directions(SHELL_DIRECTIONS)
+    n = D[np.argmax((p2.vertices @ D.T).min(axis=0) - (p1.vertices @ D.T).max(axis=0))]
+    a1, a2 = p1.vertices @ n, p2.vertices @ n
+    lo, hi = a2.min() - upper, a1.max() + upper
+    e = p1.edges[np.maximum(a1[p1.edges[:, 0]], a1[p1.edges[:, 1]]) >= lo]
+    d = min(upper, near_point_distance(p1.vertices[a1 >= lo], p2, upper).min(initial=np.inf),
+            near_point_distance(p2.vertices[a2 <= hi], p1, upper).min(initial=np.inf),
+            near_segment_distance(p1.vertices[e[:, 0]], p1.vertices[e[:, 1]], p2, upper).min(initial=np.inf))
+    return float(d)
+
+
+def _dense_polytope_distance(p1: Polytope, p2: Polytope) -> float:
+    """:func:`polytope_distance` over every vertex and edge."""
     V1, V2 = p1.vertices, p2.vertices
     d = min(point_distance(V1, p2).min(), point_distance(V2, p1).min())
     d = min(d, segment_distance(V1[p1.edges[:, 0]], V1[p1.edges[:, 1]], p2).min())
     return float(d)
 
 
-# ----------------------------------------------------------------------------
-# Many obstacles, many queries
-# ----------------------------------------------------------------------------
+_TRIANGLE_TREES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
-@dataclass(frozen=True, eq=False)
-class ObstacleSet:
-    """Prepared obstacles: the polytopes plus their bounding boxes.
-
-    Attributes
-    ----------
-    polytopes : tuple of Polytope
-    lower, upper : (o, 3)
-        Bounding box corners of each polytope.
-    """
-
-    polytopes: tuple
-    lower: np.ndarray
-    upper: np.ndarray
-
-    @classmethod
-    def of(cls, polytopes) -> "ObstacleSet":
-        polys = tuple(polytopes)
-        if polys:
-            lo = np.array([p.lower for p in polys])
-            hi = np.array([p.upper for p in polys])
-        else:
-            lo = hi = np.zeros((0, 3))
-        return cls(polytopes=polys, lower=lo, upper=hi)
-
-    def subset(self, indices) -> "ObstacleSet":
-        """The prepared set of some of the obstacles, by index."""
-        return ObstacleSet.of([self.polytopes[i] for i in indices])
-
-    def __len__(self) -> int:
-        return len(self.polytopes)
+def _triangle_tree(poly: Polytope):
+    """``(tree of triangle centroids, triangles (t, 3, 3), largest centroid-to-corner distance)``, built once."""
+    got = _TRIANGLE_TREES.get(poly)
+    if got is None:
+        tri = poly.vertices[poly.triangles]
+        g = tri.mean(axis=1)
+        reach = float(np.linalg.norm(tri - g[:, None], axis=2).max())
+        got = _TRIANGLE_TREES[poly] = (cKDTree(g), tri, reach)
+    return got
 
 
-def _near_box(lo_cols: np.ndarray, hi_cols: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float) -> np.ndarray:
-    """Which query boxes overlap the box lo..hi grown by margin; the query corners by axis, (3, m) each.
+def _ball_pairs(tree, centres: np.ndarray, radius: np.ndarray, owner: np.ndarray) -> np.ndarray:
+    """Unique ``owner * n_tri + triangle`` keys of the triangles whose centroid is within ``radius`` of a centre."""
+    hits = tree.query_ball_point(centres, radius, return_sorted=False)
+    counts = np.fromiter(map(len, hits), np.int64, len(hits))
+    tri = np.fromiter(itertools.chain.from_iterable(hits), np.int64, int(counts.sum()))
+    return np.unique(np.repeat(owner, counts) * tree.n + tri)
 
-    Six comparisons of contiguous columns: several times faster than
-    ``np.all(..., axis=1)`` over (m, 3) rows, the same booleans.
-    """
-    top, bottom = hi + margin, lo - margin
-    out = lo_cols[0] <= top[0]
-    for k in range(3):
-        if k:
-            out &= lo_cols[k] <= top[k]
-        out &= hi_cols[k] >= bottom[k]
+
+def _pair_min(keys: np.ndarray, n: int, n_tri: int, measure) -> np.ndarray:
+    """Least ``measure(query indices, triangle indices)`` per query over the pair keys, in blocks; inf without pairs."""
+    out = np.full(n, np.inf)
+    step = PAIR_BUDGET // 8
+    for k in range(0, len(keys), step):
+        q, t = np.divmod(keys[k : k + step], n_tri)
+        np.minimum.at(out, q, measure(q, t))
     return out
 
 
-#: Above this many obstacles, box overlaps come from a k-d tree, not a scan per obstacle.
-_TREE_FROM = 8
+def near_point_distance(x, poly: Polytope, upper) -> np.ndarray:
+    """Exact distance of each point to ``poly`` where it is at most ``upper``; above that, some value above it.
 
-
-def _overlaps(obstacles: "ObstacleSet", lo_q: np.ndarray, hi_q: np.ndarray, margin: float):
-    """Yield ``(obstacle index, query indices)`` for query boxes overlapping each obstacle's box.
-
-    Few obstacles: one vectorised scan per obstacle. Many: one k-d tree
-    query in the Chebyshev metric between box centres (a superset: the
-    largest half-extents bound the reach), filtered exactly, grouped by
-    obstacle; the work no longer grows with obstacles times queries.
+    Only the triangles whose centroid lies within ``upper + reach`` of the
+    point are measured (a nearer surface point lies in one of them), so the
+    work follows the surface near the point, not the face count.
     """
-    n_obs = len(obstacles.polytopes)
-    if not len(lo_q) or not n_obs:
-        return
-    if n_obs <= _TREE_FROM:
-        lo_cols, hi_cols = np.ascontiguousarray(lo_q.T), np.ascontiguousarray(hi_q.T)
-        for i in range(n_obs):
-            near = np.flatnonzero(_near_box(lo_cols, hi_cols, obstacles.lower[i], obstacles.upper[i], margin))
-            if len(near):
-                yield i, near
-        return
-    c_q = 0.5 * (lo_q + hi_q)
-    h_q = 0.5 * (hi_q - lo_q)
-    c_o = 0.5 * (obstacles.lower + obstacles.upper)
-    h_o = 0.5 * (obstacles.upper - obstacles.lower)
-    tree_o = cKDTree(c_o)
-    # Queries in buckets of similar size, so one long segment does not
-    # widen the search of all the short ones.
-    size = h_q.max(axis=1)
-    bucket = np.ceil(np.log2(size + 1.0)).astype(np.int64)
-    qs_all, os_all = [], []
-    for b in np.unique(bucket):
-        sel = np.flatnonzero(bucket == b)
-        reach = float(size[sel].max() + h_o.max() + margin) + 1e-9
-        pairs = cKDTree(c_q[sel]).sparse_distance_matrix(tree_o, reach, p=np.inf, output_type="ndarray")
-        qs_all.append(sel[pairs["i"].astype(np.int64)])
-        os_all.append(pairs["j"].astype(np.int64))
-    q = np.concatenate(qs_all)
-    o = np.concatenate(os_all)
-    keep = np.all(np.abs(c_q[q] - c_o[o]) <= h_q[q] + h_o[o] + margin, axis=1)
-    q, o = q[keep], o[keep]
-    order = np.lexsort((q, o))
-    q, o = q[order], o[order]
-    cuts = np.flatnonzero(np.diff(o)) + 1
-    for qs, os_ in zip(np.split(q, cuts), np.split(o, cuts)):
-        if len(qs):
-            yield int(os_[0]), qs
+    x = np.atleast_2d(np.asarray(x, float))
+    tree, tri, reach = _triangle_tree(poly)
+    r = np.broadcast_to(np.asarray(upper, float), (len(x),)) + reach + 1e-9
+    keys = _ball_pairs(tree, x, r, np.arange(len(x)))
+    out = _pair_min(keys, len(x), len(tri), lambda q, t: point_triangle_distance(x[q], tri[t]))
+    out[poly.contains(x)] = 0.0
+    return out
 
 
-def points_clearance_ok(obstacles: ObstacleSet, points, clearance: float) -> np.ndarray:
-    """Whether each point is at least ``clearance`` from every obstacle (exact)."""
-    x = np.atleast_2d(np.asarray(points, float))
-    ok = np.ones(len(x), bool)
-    for i, near in _overlaps(obstacles, x, x, clearance):
-        poly = obstacles.polytopes[i]
-        near = near[ok[near]]
-        if not len(near):
-            continue
-        plane = (x[near] @ poly.A.T - poly.b).max(axis=1)
-        unsure = near[plane < clearance]  # plane distance never exceeds true distance
-        if len(unsure):
-            ok[unsure] &= point_distance(x[unsure], poly) >= clearance
-    return ok
+def near_segment_distance(P, Q, poly: Polytope, upper) -> np.ndarray:
+    """Exact distance of each segment to ``poly`` where it is at most ``upper``; above that, some value above it.
 
-
-def segments_clearance_ok(obstacles: ObstacleSet, P, Q, clearance: float, chunk: int = 200_000) -> np.ndarray:
-    """Whether each segment P[i]-Q[i] keeps ``clearance`` from every obstacle (exact).
-
-    Bounding boxes first, then clipping against the faces pushed out by
-    ``clearance`` (a segment missing that larger polytope is clear), then
-    exact distances for the segments left undecided.
+    The segment is covered by balls around sample points at most
+    ``min(upper, 0.25 m)`` apart; only triangles with a centroid within
+    ``upper + reach`` plus half that spacing of a sample are measured.
+    A segment meeting the polytope (clipping on every face) is at 0.
     """
     P = np.atleast_2d(np.asarray(P, float))
     Q = np.atleast_2d(np.asarray(Q, float))
-    ok = np.ones(len(P), bool)
-    lo_s = np.minimum(P, Q)
-    hi_s = np.maximum(P, Q)
-    for i, near in _overlaps(obstacles, lo_s, hi_s, clearance):
-        poly = obstacles.polytopes[i]
-        for start in range(0, len(near), chunk):
-            idx = near[start : start + chunk]
-            idx = idx[ok[idx]]
-            if not len(idx):
-                continue
-            grown = _clip_hits(P[idx], Q[idx], poly.A, poly.b + clearance)
-            unsure = idx[grown]
-            if not len(unsure):
-                continue
-            hit = _clip_hits(P[unsure], Q[unsure], poly.A, poly.b)
-            ok[unsure[hit]] = False
-            unsure = unsure[~hit]
-            if len(unsure):
-                ok[unsure] = segment_distance(P[unsure], Q[unsure], poly) >= clearance
-    return ok
+    u = np.maximum(np.broadcast_to(np.asarray(upper, float), (len(P),)), 0.0)
+    tree, tri, reach = _triangle_tree(poly)
+    L = np.linalg.norm(Q - P, axis=1)
+    k = (np.ceil(L / np.clip(u, 1e-3, 0.25)) + 1).astype(np.int64)  # samples per segment
+    owner = np.repeat(np.arange(len(P)), k)
+    first = np.cumsum(k) - k
+    t = (np.arange(int(k.sum())) - first[owner]) / np.maximum(k[owner] - 1, 1)
+    pts = P[owner] + t[:, None] * (Q - P)[owner]
+    r = (u + reach + 0.5 * L / np.maximum(k - 1, 1) + 1e-9)[owner]
+    keys = _ball_pairs(tree, pts, r, owner)
+    out = _pair_min(keys, len(P), len(tri), lambda q, t: segment_triangle_distance(P[q], Q[q], tri[t]))
+    out[clip_blocks(P, Q, poly.A, poly.b)] = 0.0
+    return out
+
+#: Surface triangles above which a polytope is first decided by its :func:`shells`.
+MANY_FACES = 1000
+#: Directions of the shells: a Fibonacci lattice on the sphere, plus the six axes.
+SHELL_DIRECTIONS = 250
+_SHELLS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _sphere_directions(k: int) -> np.ndarray:
+    """``k`` near-uniform unit vectors (a Fibonacci lattice) and the six axis directions."""
+    i = np.arange(k) + 0.5
+    z = 1.0 - 2.0 * i / k
+    r = np.sqrt(1.0 - z * z)
+    phi = i * np.pi * (3.0 - np.sqrt(5.0))
+    return np.vstack([np.eye(3), -np.eye(3), np.c_[r * np.cos(phi), r * np.sin(phi), z]])
+
+
+def shells(poly: Polytope):
+    """``(inner, outer)`` few-faced polytopes around a many-faced one, or None.
+
+    ``inner`` is the hull of the vertices extreme in :data:`SHELL_DIRECTIONS`
+    fixed directions (some of ``poly``'s own vertices, so it lies inside
+    ``poly``); ``outer`` is the intersection of the half-spaces ``d . x <=
+    max_v d . v`` for the same directions, pushed out by a rounding margin
+    (it contains ``poly``; checked on every vertex). A point or segment
+    clear of ``outer`` is clear of ``poly``; one nearer than the clearance
+    to ``inner`` is nearer to ``poly``; only those between are measured
+    exactly. None for polytopes with at most :data:`MANY_FACES` triangles,
+    where that would not pay. Built once per polytope.
+    """
+    if poly.is_box or len(poly.triangles) <= MANY_FACES:
+        return None
+    if poly not in _SHELLS:
+        D = _sphere_directions(SHELL_DIRECTIONS)
+        h = poly.vertices @ D.T
+        margin = 1e-9 * max(1.0, float(np.abs(h).max()))
+        try:
+            inner = from_vertices(poly.vertices[np.unique(h.argmax(axis=0))])
+            outer = from_halfspaces(D, h.max(axis=0) + margin)
+        except ValueError:  # too flat for the fixed directions to span a volume: exact queries only
+            _SHELLS[poly] = None
+        else:
+            contained = bool(np.all(poly.vertices @ outer.A.T <= outer.b))
+            _SHELLS[poly] = (inner, outer) if contained else None
+    return _SHELLS[poly]
+
+
+def polytopes_within(p1: Polytope, p2: Polytope, radius: float) -> bool:
+    """Whether two polytopes are nearer each other than ``radius`` (exact; :func:`shells` decide most pairs)."""
+    s1, s2 = shells(p1), shells(p2)
+    if s1 is not None or s2 is not None:
+        i1, o1 = s1 or (p1, p1)
+        i2, o2 = s2 or (p2, p2)
+        if polytope_distance(o1, o2) >= radius:
+            return False
+        if polytope_distance(i1, i2) < radius:
+            return True
+    return polytope_distance(p1, p2) < radius

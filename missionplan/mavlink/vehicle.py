@@ -54,7 +54,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from ..errors import MissionPlanError
 from ..geometry.geodesy import enu_to_geodetic
-from ..geometry.polytope import point_distance, segments_clearance_ok
+from ..geometry.polytope import point_distance
+from ..geometry.obstacles import segments_clearance_ok
 from .commands import PARAM_INT32, PARAM_REAL32, Commands
 from .onboard import OnboardPlan, onboard_plan
 from .protocol import MISSION_ITEM_TIMEOUT_S, MISSION_RETRIES, MissionProtocol, _Upload

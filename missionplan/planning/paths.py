@@ -23,7 +23,7 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from ..geometry.polyline import polyline_length
-from ..geometry.polytope import ObstacleSet, segments_clearance_ok
+from ..geometry.obstacles import ObstacleSet, segments_clearance_ok
 from .roadmap import Roadmap
 
 __all__ = ["Closure", "shortest_path_closure", "chain", "walk_predecessors", "smooth_chains", "tighten", "polyline_length"]

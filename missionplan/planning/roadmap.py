@@ -18,7 +18,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from ..geometry.polytope import ObstacleSet, points_clearance_ok, segments_clearance_ok
+from ..geometry.obstacles import ObstacleSet, points_clearance_ok, segments_clearance_ok
 
 __all__ = ["Roadmap", "sample_free_points", "radius_edges", "free_edges", "build_roadmap", "candidate_estimate",
            "EDGE_CHUNK"]

@@ -16,7 +16,7 @@ from scipy.sparse.csgraph import connected_components
 
 from dataclasses import dataclass
 
-from ..geometry.polytope import point_distance, polytope_distance
+from ..geometry.polytope import point_distance, polytopes_within
 
 __all__ = ["Zone", "point_obstacle_distances", "obstacle_clusters", "partition", "region_padding"]
 
@@ -78,7 +78,7 @@ def obstacle_clusters(scene) -> np.ndarray:
         cand_a, cand_b = np.nonzero(np.triu(gap < radius, k=1))
         for a, b in zip(cand_a.tolist(), cand_b.tolist()):
             ia, ib = free[a], free[b]
-            if polytope_distance(obs[ia].polytope, obs[ib].polytope) < radius:
+            if polytopes_within(obs[ia].polytope, obs[ib].polytope, radius):
                 rows.append(ia)
                 cols.append(ib)
     graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))

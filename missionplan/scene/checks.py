@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..geometry import polytope as poly
+from ..geometry.obstacles import points_clearance_ok, segments_clearance_ok
 from .model import takeoff_height
 
 __all__ = ["check_ground", "check_clearance", "check_takeoff", "check_ceiling"]
@@ -44,7 +45,7 @@ def check_clearance(obstacles, obstacle_set, start, points, clearance) -> None:
     if not obstacles:
         return
     for path, x in (("start", start[None]), ("inspection_points", points)):
-        ok = poly.points_clearance_ok(obstacle_set, x, clearance)
+        ok = points_clearance_ok(obstacle_set, x, clearance)
         bad = np.flatnonzero(~ok)
         if len(bad):
             i = int(bad[0])
@@ -58,7 +59,7 @@ def check_takeoff(obstacles, obstacle_set, start, ground, clearance) -> None:
     if not obstacles:
         return
     top = start + np.array([0.0, 0.0, takeoff_height(start, ground, clearance)])
-    if not poly.segments_clearance_ok(obstacle_set, start[None], top[None], clearance)[0]:
+    if not segments_clearance_ok(obstacle_set, start[None], top[None], clearance)[0]:
         d = [float(poly.segment_distance(start[None], top[None], o.polytope)[0]) for o in obstacles]
         k = int(np.argmin(d))
         raise SceneError(

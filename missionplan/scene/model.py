@@ -12,7 +12,8 @@ import numpy as np
 from ..coverage.spec import DEFAULT_HFOV, DEFAULT_VFOV, CoverageSpec
 from ..geometry.mesh import MeshSource
 from ..geometry.geodesy import EXTENT_LIMIT
-from ..geometry.polytope import ObstacleSet, Polytope
+from ..geometry.polytope import Polytope
+from ..geometry.obstacles import ObstacleSet
 
 __all__ = ["Origin", "Vehicle", "PlannerParams", "Camera", "Geofence", "Obstacle", "Scene", "LIMITS", "VEHICLE_MAX",
            "takeoff_height"]

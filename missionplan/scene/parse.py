@@ -16,7 +16,8 @@ from scipy.spatial import QhullError
 from .. import _scene_parse as P
 from ..errors import SceneError
 from ..geometry import polytope as poly
-from ..geometry.polytope import ObstacleSet, Polytope
+from ..geometry.polytope import Polytope
+from ..geometry.obstacles import ObstacleSet
 from .._scene_mesh import check_mesh_clearance, mesh_obstacle
 from ..coverage.spec import RESERVED_PREFIX, CoverageSpec, parse_coverage, parse_fov
 from .checks import check_ceiling, check_clearance, check_ground, check_takeoff

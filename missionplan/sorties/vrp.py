@@ -54,7 +54,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..geometry.polyline import polyline_length
-from ..geometry.polytope import segments_clearance_ok
+from ..geometry.obstacles import segments_clearance_ok
 from ..geometry.surfaces import compass_heading
 from ..mission.core import point_yaw
 from ..mission.estimate import (FIXED_ITEMS, ardupilot_hold_extra, item_count, items_per_stop, path_flight_time,
