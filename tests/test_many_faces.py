@@ -47,7 +47,8 @@ def test_shells_bracket_the_polytope(ball, slab):
 def test_near_distances_are_exact_below_the_upper_bound(ball):
     rng = np.random.default_rng(4)
     x = 1.0 + rng.normal(size=(600, 3)) * 2.2 + [0, 0, 2.0]
-    exact = P.point_distance(x, ball)
+    exact = P.closest_points(x, ball)[1]  # dense: every edge and face
+    np.testing.assert_allclose(P.point_distance(x, ball), exact, atol=1e-12)  # the inner shell bounds the search
     for upper in (0.3, 1.0):
         got = P.near_point_distance(x, ball, upper)
         below = exact <= upper
@@ -70,7 +71,7 @@ def test_clearance_decisions_on_many_faces_match_dense_and_fcl(ball, slab):
     obs = O.ObstacleSet.of(polys)
     c = 0.6
     x = rng.uniform([-10, -4, -1], [6, 6, 7], size=(2500, 3))
-    exact = np.min([P.point_distance(x, q) for q in polys], axis=0)
+    exact = np.min([P.closest_points(x, q)[1] for q in polys], axis=0)
     ok = O.points_clearance_ok(obs, x, c)
     np.testing.assert_array_equal(ok, exact >= c)
     near = np.abs(exact - c) < 0.05  # the band between the shells is exercised

@@ -262,8 +262,16 @@ def _closest_block(x: np.ndarray, poly: Polytope) -> tuple[np.ndarray, np.ndarra
 
 
 def point_distance(points, poly: Polytope) -> np.ndarray:
-    """Exact Euclidean distance of each point to the polytope (0 inside)."""
-    return closest_points(points, poly)[1]
+    """Exact Euclidean distance of each point to the polytope (0 inside).
+
+    A many-faced polytope measures each point against the triangles within
+    its distance to the inner :func:`shells` (an upper bound) only.
+    """
+    sh = shells(poly)
+    if sh is None:
+        return closest_points(points, poly)[1]
+    x = np.atleast_2d(np.asarray(points, float))
+    return near_point_distance(x, poly, closest_points(x, sh[0])[1])
 
 
 def segments_meet(P, Q, poly: Polytope) -> np.ndarray:
@@ -303,18 +311,26 @@ def polytope_distance(p1: Polytope, p2: Polytope) -> float:
     """Exact distance between two convex polytopes (0 if they meet).
 
     The nearest pair is a vertex and a face, or two edges, or (when they
-    meet) an edge of one crossing the other. With many faces only the
-    features that can be within an upper bound ``u`` (the distance of the
-    inner :func:`shells`) are measured: for any unit ``n``, a point of
-    ``p1`` within ``u`` of ``p2`` has ``n . x >= min(n . p2) - u``, and
-    with ``n`` the fixed direction that best separates the two that leaves
-    a thin slab of each.
+    meet) an edge of one crossing the other. Beyond a few dozen vertices
+    only the features that can be within an upper bound ``u`` are
+    measured: ``u`` is the nearest pair of vertices, or the distance of the
+    inner :func:`shells` when they exist; for any unit ``n``, a point of
+    ``p1`` within ``u`` of ``p2`` has ``n . x >= min(n . p2) - u``, and with
+    ``n`` the fixed direction that best separates the two that leaves a
+    thin slab of each.
     """
-    s1, s2 = shells(p1), shells(p2)
-    if s1 is None and s2 is None:
+    return _polytope_distance(p1, p2, True)
+
+
+def _polytope_distance(p1: Polytope, p2: Polytope, use_shells: bool) -> float:
+    """:func:`polytope_distance`; the shells' own distance is measured without shells."""
+    if len(p1.vertices) + len(p2.vertices) <= SMALL_PAIR:
         return _dense_polytope_distance(p1, p2)
-    upper = _dense_polytope_distance(p1 if s1 is None else s1[0], p2 if s2 is None else s2[0])
-    if upper == 0.0:  # the inner shells meet, so do the polytopes
+    upper = float(cKDTree(p2.vertices).query(p1.vertices)[0].min())
+    s1, s2 = (shells(p1), shells(p2)) if use_shells else (None, None)
+    if s1 is not None or s2 is not None:
+        upper = min(upper, _polytope_distance(p1 if s1 is None else s1[0], p2 if s2 is None else s2[0], False))
+    if upper == 0.0:
         return 0.0
     D = _sphere_directions(SHELL_DIRECTIONS)
     n = D[np.argmax((p2.vertices @ D.T).min(axis=0) - (p1.vertices @ D.T).max(axis=0))]
@@ -325,6 +341,10 @@ def polytope_distance(p1: Polytope, p2: Polytope) -> float:
             near_point_distance(p2.vertices[a2 <= hi], p1, upper).min(initial=np.inf),
             near_segment_distance(p1.vertices[e[:, 0]], p1.vertices[e[:, 1]], p2, upper).min(initial=np.inf))
     return float(d)
+
+
+#: Vertices of a pair of polytopes up to which :func:`polytope_distance` measures every feature.
+SMALL_PAIR = 48
 
 
 def _dense_polytope_distance(p1: Polytope, p2: Polytope) -> float:
@@ -339,22 +359,43 @@ _TRIANGLE_TREES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 def _triangle_tree(poly: Polytope):
-    """``(tree of triangle centroids, triangles (t, 3, 3), largest centroid-to-corner distance)``, built once."""
+    """``(triangles (t, 3, 3), levels)``, built once per polytope.
+
+    Triangles go to levels by their radius (largest centroid-to-corner
+    distance) in powers of two above the median, so that a few long
+    triangles (a planar cut face of a mesh part is often a fan of slivers)
+    do not widen the search of all the small ones. Each level is ``(k-d
+    tree of its centroids, their triangle indices, its largest radius)``.
+    """
     got = _TRIANGLE_TREES.get(poly)
     if got is None:
         tri = poly.vertices[poly.triangles]
         g = tri.mean(axis=1)
-        reach = float(np.linalg.norm(tri - g[:, None], axis=2).max())
-        got = _TRIANGLE_TREES[poly] = (cKDTree(g), tri, reach)
+        radius = np.linalg.norm(tri - g[:, None], axis=2).max(axis=1)
+        base = max(float(np.median(radius)), 1e-9)
+        level = np.maximum(np.ceil(np.log2(np.maximum(radius, base) / base)), 0).astype(np.int64)
+        levels = []
+        for k in np.unique(level):
+            idx = np.flatnonzero(level == k)
+            levels.append((cKDTree(g[idx]), idx, float(radius[idx].max())))
+        got = _TRIANGLE_TREES[poly] = (tri, levels)
     return got
 
 
-def _ball_pairs(tree, centres: np.ndarray, radius: np.ndarray, owner: np.ndarray) -> np.ndarray:
-    """Unique ``owner * n_tri + triangle`` keys of the triangles whose centroid is within ``radius`` of a centre."""
-    hits = tree.query_ball_point(centres, radius, return_sorted=False)
-    counts = np.fromiter(map(len, hits), np.int64, len(hits))
-    tri = np.fromiter(itertools.chain.from_iterable(hits), np.int64, int(counts.sum()))
-    return np.unique(np.repeat(owner, counts) * tree.n + tri)
+def _ball_pairs(levels, n_tri: int, centres: np.ndarray, radius: np.ndarray, owner: np.ndarray) -> np.ndarray:
+    """Unique ``owner * n_tri + triangle`` keys of the triangles that may come within ``radius`` of a centre.
+
+    A triangle is within ``radius`` of a point only if its centroid is
+    within ``radius`` plus its own radius: each level is searched with its
+    largest triangle radius added.
+    """
+    keys = []
+    for tree, idx, reach in levels:
+        hits = tree.query_ball_point(centres, radius + reach + 1e-9, return_sorted=False)
+        counts = np.fromiter(map(len, hits), np.int64, len(hits))
+        local = np.fromiter(itertools.chain.from_iterable(hits), np.int64, int(counts.sum()))
+        keys.append(np.repeat(owner, counts) * n_tri + idx[local])
+    return np.unique(np.concatenate(keys))
 
 
 def _pair_min(keys: np.ndarray, n: int, n_tri: int, measure) -> np.ndarray:
@@ -370,14 +411,14 @@ def _pair_min(keys: np.ndarray, n: int, n_tri: int, measure) -> np.ndarray:
 def near_point_distance(x, poly: Polytope, upper) -> np.ndarray:
     """Exact distance of each point to ``poly`` where it is at most ``upper``; above that, some value above it.
 
-    Only the triangles whose centroid lies within ``upper + reach`` of the
-    point are measured (a nearer surface point lies in one of them), so the
-    work follows the surface near the point, not the face count.
+    Only the triangles whose centroid lies within ``upper`` plus their
+    radius of the point are measured (a nearer surface point lies in one of
+    them), so the work follows the surface near the point, not the face count.
     """
     x = np.atleast_2d(np.asarray(x, float))
-    tree, tri, reach = _triangle_tree(poly)
-    r = np.broadcast_to(np.asarray(upper, float), (len(x),)) + reach + 1e-9
-    keys = _ball_pairs(tree, x, r, np.arange(len(x)))
+    tri, levels = _triangle_tree(poly)
+    r = np.broadcast_to(np.asarray(upper, float), (len(x),))
+    keys = _ball_pairs(levels, len(tri), x, r, np.arange(len(x)))
     out = _pair_min(keys, len(x), len(tri), lambda q, t: point_triangle_distance(x[q], tri[t]))
     out[poly.contains(x)] = 0.0
     return out
@@ -387,22 +428,22 @@ def near_segment_distance(P, Q, poly: Polytope, upper) -> np.ndarray:
     """Exact distance of each segment to ``poly`` where it is at most ``upper``; above that, some value above it.
 
     The segment is covered by balls around sample points at most
-    ``min(upper, 0.25 m)`` apart; only triangles with a centroid within
-    ``upper + reach`` plus half that spacing of a sample are measured.
+    ``max(upper, 0.25 m)`` apart; only triangles that may come within
+    ``upper`` plus half that spacing of a sample are measured.
     A segment meeting the polytope (clipping on every face) is at 0.
     """
     P = np.atleast_2d(np.asarray(P, float))
     Q = np.atleast_2d(np.asarray(Q, float))
     u = np.maximum(np.broadcast_to(np.asarray(upper, float), (len(P),)), 0.0)
-    tree, tri, reach = _triangle_tree(poly)
+    tri, levels = _triangle_tree(poly)
     L = np.linalg.norm(Q - P, axis=1)
-    k = (np.ceil(L / np.clip(u, 1e-3, 0.25)) + 1).astype(np.int64)  # samples per segment
+    k = (np.ceil(L / np.maximum(u, 0.25)) + 1).astype(np.int64)  # samples per segment
     owner = np.repeat(np.arange(len(P)), k)
     first = np.cumsum(k) - k
     t = (np.arange(int(k.sum())) - first[owner]) / np.maximum(k[owner] - 1, 1)
     pts = P[owner] + t[:, None] * (Q - P)[owner]
-    r = (u + reach + 0.5 * L / np.maximum(k - 1, 1) + 1e-9)[owner]
-    keys = _ball_pairs(tree, pts, r, owner)
+    r = (u + 0.5 * L / np.maximum(k - 1, 1))[owner]
+    keys = _ball_pairs(levels, len(tri), pts, r, owner)
     out = _pair_min(keys, len(P), len(tri), lambda q, t: segment_triangle_distance(P[q], Q[q], tri[t]))
     out[clip_blocks(P, Q, poly.A, poly.b)] = 0.0
     return out

@@ -1,8 +1,9 @@
 """Zones: the partition of obstacles and inspection points (paper eqs. 5-7).
 
-Obstacles sharing a ``zone`` label form one zone. Unlabelled obstacles
-nearer each other than ``planner.edge_radius`` (exact polytope-to-polytope
-distance) cluster into one zone. Every inspection point goes to the zone of
+Obstacles sharing a ``zone`` label form one zone, and so do the convex
+parts of one mesh obstacle. Unlabelled obstacles nearer each other than
+``planner.edge_radius`` (exact polytope-to-polytope distance) cluster into
+one zone. Every inspection point goes to the zone of
 its nearest obstacle (exact point-to-polytope distance, eq. 7). A zone's
 region is the bounding box of its obstacles and points, padded, and never
 lower than ``clearance`` above ``ground``: the zone's roadmap samples there.
@@ -56,7 +57,8 @@ def point_obstacle_distances(scene, points=None) -> np.ndarray:
 def obstacle_clusters(scene) -> np.ndarray:
     """Cluster id of each obstacle, numbered in order of first appearance.
 
-    Labelled obstacles group by label; unlabelled ones join when nearer
+    Labelled obstacles group by label; the convex parts of one unlabelled
+    mesh are one obstacle, so one group; unlabelled ones join when nearer
     each other than ``edge_radius``. Bounding boxes prune the pairs that
     get an exact distance.
     """
@@ -71,6 +73,11 @@ def obstacle_clusters(scene) -> np.ndarray:
             rows.append(first)
             cols.append(i)
     free = [i for i, o in enumerate(obs) if o.zone is None]
+    mesh_first: dict[int, int] = {}
+    for i in free:  # the parts of one mesh are one obstacle, so one zone: joined without measuring
+        if obs[i].mesh is not None:
+            rows.append(mesh_first.setdefault(id(obs[i].mesh), i))
+            cols.append(i)
     if free:
         ob = scene.obstacle_set
         lo, hi = ob.lower[free], ob.upper[free]
@@ -78,6 +85,8 @@ def obstacle_clusters(scene) -> np.ndarray:
         cand_a, cand_b = np.nonzero(np.triu(gap < radius, k=1))
         for a, b in zip(cand_a.tolist(), cand_b.tolist()):
             ia, ib = free[a], free[b]
+            if obs[ia].mesh is not None and obs[ia].mesh is obs[ib].mesh:
+                continue
             if polytopes_within(obs[ia].polytope, obs[ib].polytope, radius):
                 rows.append(ia)
                 cols.append(ib)
