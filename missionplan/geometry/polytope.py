@@ -40,24 +40,9 @@ from .kernels import clip_hits, point_segment, point_triangle_distance, segment_
 from .kernels import segment_triangle_distance
 
 __all__ = [
-    "Polytope",
-    "box",
-    "from_vertices",
-    "from_halfspaces",
-    "point_distance",
-    "closest_points",
-    "segment_distance",
-    "polytope_distance",
-    "segment_segment_distance",
-    "segments_meet",
-    "shells",
-    "polytopes_within",
-    "PAIR_BUDGET",
-    "MANY_FACES",
-    "step_for",
-    "clip_blocks",
-    "near_point_distance",
-    "near_segment_distance",
+    "Polytope", "box", "from_vertices", "from_halfspaces", "point_distance", "closest_points", "segment_distance",
+    "polytope_distance", "segment_segment_distance", "segments_meet", "shells", "polytopes_within", "PAIR_BUDGET",
+    "MANY_FACES", "step_for", "clip_blocks", "near_point_distance", "near_segment_distance"
 ]
 
 @dataclass(frozen=True, eq=False)
