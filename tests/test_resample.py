@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from missionplan import load_scene
-from missionplan.geometry.polytope import ObstacleSet, box, segments_clearance_ok
+from missionplan.geometry.obstacles import ObstacleSet, segments_clearance_ok
+from missionplan.geometry.polytope import box
 from missionplan.planning import plan
 from missionplan.planning.legs import LegPlanner
 from missionplan.planning.paths import polyline_length

@@ -33,7 +33,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from ..geometry.polytope import segments_clearance_ok
+from ..geometry.obstacles import segments_clearance_ok
 from .cost import global_weights
 from .hierarchy import Weights, reorder
 from .legs import LegPlanner
