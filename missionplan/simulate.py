@@ -21,7 +21,10 @@ from .geometry.obstacles import ObstacleSet
 
 __all__ = [
     "SAFETY_FRACTION",
+    "PAD_RADIUS",
     "model_params",
+    "sim_ground",
+    "check_above_ground",
     "mission_waypoints",
     "flightplan_waypoints",
     "obstacle_distance",
@@ -34,6 +37,48 @@ __all__ = [
 #: ``clearance`` fails ``missionplan fly`` (the planned legs keep the full
 #: clearance; corner cutting inside r-bar and overshoot eat into it).
 SAFETY_FRACTION = 0.5
+#: Metres: the smallest platform a start above the scene's ground stands on (docs/sitl.md, "Ground").
+PAD_RADIUS = 1.0
+
+
+def sim_ground(scene):
+    """The simulator's :class:`sitl.Ground` for ``scene`` (None without a scene: the plane through the start).
+
+    The ground plane is the scene's ``ground``. A start above it (on a roof)
+    stands on a platform there, of radius ``max(PAD_RADIUS,
+    vehicle.acceptance_radius)`` (a landing descends once within the
+    acceptance radius of the start, so it touches down on the platform): the
+    take-off leaves it and the landing comes back to it, as the planner's
+    take-off and landing column does, and every other waypoint may be
+    anywhere above the ground plane, as the planner and ``check`` allow.
+    """
+    import sitl  # noqa: PLC0415 - the numba-compiled simulator, loaded only when something is flown or timed
+
+    if scene is None or scene.ground is None:
+        return None
+    start = np.asarray(scene.start, float)
+    if scene.ground >= start[2]:
+        return sitl.Ground(float(scene.ground))
+    return sitl.Ground(float(scene.ground), pad=tuple(start),
+                       pad_radius=max(PAD_RADIUS, float(scene.vehicle.acceptance_radius)))
+
+
+def check_above_ground(start, waypoints, ground=None) -> None:
+    """Refuse a mission that goes below the simulator's ground before flying it (it would never get there).
+
+    Raises
+    ------
+    MissionFileError
+        Naming the first such waypoint; without a scene the ground is the
+        plane through the mission's home.
+    """
+    z = float(start[2]) if ground is None else ground.z
+    for k, w in enumerate(waypoints):
+        if w.kind != "land" and w.position[2] < z - 1e-6:
+            where = "the scene's ground" if ground is not None else "home's plane, the ground without --scene"
+            raise MissionFileError(f"waypoint {k} (z {w.position[2]:.3g}) is below {where} (z {z:.3g}): the "
+                                   "simulated vehicle cannot fly there" + ("" if ground is not None else
+                                                                          "; give --scene for the scene's ground"))
 
 def model_params(model: str | None = None, scene=None):
     """The simulator's parameters for ``model``: ``"paper"``, ``"px4"``, or a YAML file of overrides.

@@ -10,6 +10,7 @@ Public API
 QuadrotorParams : parameters with documented defaults (``preset``, ``from_yaml``, ``replace``)
 MODELS : the named models, ``("paper", "px4")``
 Waypoint : one waypoint (takeoff / waypoint / land)
+Ground : where the vehicle can stand (a ground plane, a platform at the start)
 Flight : a steppable simulation (``step``, ``replace_waypoints``, state properties)
 fly : run a Flight to its end -> FlightResult
 leg_times : batch simulated time of polyline legs (edge weights)
@@ -22,6 +23,7 @@ from sitl import _cache
 _cache.sync()
 
 from sitl.flight import Flight as Flight
+from sitl.flight import Ground as Ground
 from sitl.flight import Waypoint as Waypoint
 from sitl.flight import fly as fly
 from sitl.flight import leg_times as leg_times
@@ -38,6 +40,7 @@ __all__ = [
     "ParamsError",
     "MODELS",
     "Waypoint",
+    "Ground",
     "Flight",
     "fly",
     "leg_times",

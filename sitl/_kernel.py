@@ -42,7 +42,9 @@ F_YAWREF, F_GROUND, F_SPEED, F_U1, F_OM, F_HOVER, F_LANDZ = 0, 1, 2, 3, 4, 8, 11
 # PX4 reference (sitl.px4): position (3), segment start (3), direction (3), length, time into the
 # segment, entry and exit speed, the 7 phase durations
 F_RPOS, F_RSTART, F_RDIR, F_RLEN, F_RTAU, F_RVIN, F_RVEND, F_RPH = 12, 15, 18, 21, 22, 23, 24, 25
-NF = 32
+# the platform the vehicle stands on above the ground (sitl.Ground): top centre (3), radius (0: none)
+F_PAD, F_PADR = 32, 35
+NF = 36
 
 GOTO, HOLD, HOVER, LANDED = 1, 2, 3, 4
 TAKEOFF, WAYPOINT, LAND = 0, 1, 2
@@ -260,6 +262,21 @@ def activate(i, wyaw, wkind, x, fst, ist):
 
 
 @njit(cache=True)
+def on_pad(fst, x, y):
+    """Within the platform's radius of its centre, horizontally (never, without a platform)."""
+    r = fst[F_PADR]
+    dx = x - fst[F_PAD]
+    dy = y - fst[F_PAD + 1]
+    return r > 0.0 and dx * dx + dy * dy <= r * r
+
+
+@njit(cache=True)
+def touchdown_z(fst, x, y, zg):
+    """Where a landing at (x, y) touches down: the platform's top above it, else the ground plane."""
+    return max(zg, fst[F_PAD + 2]) if on_pad(fst, x, y) else zg
+
+
+@njit(cache=True)
 def reset_reference(x, fst, ist):
     """The PX4 reference starts again at rest at the vehicle's position (new mission, take-off)."""
     for j in range(3):
@@ -372,7 +389,8 @@ def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, wvx, n
                     vcy = P[KPOS] * (ry - x[1])
                     vcz = P[KPOS] * (rz - x[2])
             elif traj:
-                rx, ry, rz, rvx, rvy, rvz, afx, afy, afz, rdone = reference(ist, fst, P, wpos, wkind, wvx, i, zg, h)
+                zl = touchdown_z(fst, wpos[i, 0], wpos[i, 1], zg)
+                rx, ry, rz, rvx, rvy, rvz, afx, afy, afz, rdone = reference(ist, fst, P, wpos, wkind, wvx, i, zl, h)
                 vcx = rvx + P[KPOS] * (rx - x[0])
                 vcy = rvy + P[KPOS] * (ry - x[1])
                 vcz = rvz + P[KPOS] * (rz - x[2])
@@ -385,10 +403,11 @@ def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, wvx, n
                 if wkind[i] == LAND:
                     hx = x[0] - rx
                     hy = x[1] - ry
+                    zl = touchdown_z(fst, rx, ry, zg)
                     if math.sqrt(hx * hx + hy * hy) < wacc[i]:
-                        rz = zg - P[LANDDEPTH]
+                        rz = zl - P[LANDDEPTH]
                     else:
-                        rz = max(fst[F_LANDZ], zg)
+                        rz = max(fst[F_LANDZ], zl)
                 togo = wtogo[i] if mode == GOTO else 0.0
                 vcx, vcy, vcz = carrot(x, rx, ry, rz, togo, fst[F_SPEED], P)
             om1, om2, om3, om4, u1 = control(x, vcx, vcy, vcz, afx, afy, afz, fst[F_YAWREF], P, omr)
@@ -397,10 +416,14 @@ def advance(x, ist, fst, P, wpos, wyaw, wstop, whold, wacc, wkind, wtogo, wvx, n
         fst[F_OM + 2] = om3
         fst[F_OM + 3] = om4
         fst[F_U1] = u1
+        zprev = x[2]
         rk4(x, om1, om2, om3, om4, P, h, k1, k2, k3, k4, tmp)
         contact = 0
-        if x[2] < zg:  # the ground plane through the start position
-            x[2] = zg
+        zs = zg  # the ground plane; the platform holds the vehicle up only from above (it can be flown under)
+        if zprev >= fst[F_PAD + 2] - 1e-9 and on_pad(fst, x[0], x[1]):
+            zs = max(zg, fst[F_PAD + 2])
+        if x[2] < zs:
+            x[2] = zs
             for j in (3, 4, 5, 6, 7, 9, 10, 11):
                 x[j] = 0.0
             contact = 1

@@ -18,8 +18,12 @@ Path following (the paper's Section 3.1):
   is within its acceptance radius, slower than ``stop_speed`` (m/s) and
   ``stop_rate`` (rad/s) and within ``stop_yaw_deg`` of its yaw; then the
   reference is held ``hold`` seconds before switching;
-* a ``land`` waypoint is reached at touchdown on the ground plane through
-  ``start`` (z = start z); the rotors then idle.
+* a ``land`` waypoint is reached at touchdown; the rotors then idle.
+
+Where the vehicle can stand is a :class:`Ground`: by default the plane
+through ``start``; given a ground plane below the start, the vehicle stands
+on a platform at the start (a roof, a mast, a launch table) and lands back
+on it, and flies anywhere above the ground plane elsewhere.
 """
 
 from __future__ import annotations
@@ -35,9 +39,51 @@ from sitl import px4 as _px4
 from sitl.params import QuadrotorParams
 from sitl.result import FlightResult
 
-__all__ = ["Waypoint", "Flight", "fly", "leg_times"]
+__all__ = ["Ground", "Waypoint", "Flight", "fly", "leg_times"]
 
 _KINDS = {"takeoff": K.TAKEOFF, "waypoint": K.WAYPOINT, "land": K.LAND}
+
+
+@dataclass(frozen=True)
+class Ground:
+    """Where the vehicle can stand: a ground plane, and a platform above it at the start.
+
+    Attributes
+    ----------
+    z : float
+        The ground plane, local ENU metres.
+    pad : (x, y, z) or None
+        The top centre of a platform above the ground plane where the vehicle
+        stands before take-off (a start on a roof). It holds the vehicle up
+        from above within ``pad_radius`` of (x, y): a landing there touches
+        down on it. From below and beside it, it is not there: the structure
+        it stands on is the scene's business (its obstacles), not the
+        simulator's.
+    pad_radius : float
+        Metres.
+    """
+
+    z: float
+    pad: tuple | None = None
+    pad_radius: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(float(self.z)):
+            raise ValueError(f"Ground.z: must be finite (got {self.z!r})")
+        if self.pad is not None:
+            pad = tuple(float(v) for v in np.asarray(self.pad, float).reshape(3))
+            if not all(math.isfinite(v) for v in pad) or pad[2] < self.z:
+                raise ValueError(f"Ground.pad: must be three finite numbers, not below z {self.z} (got {self.pad!r})")
+            object.__setattr__(self, "pad", pad)
+        if not (math.isfinite(self.pad_radius) and self.pad_radius > 0):
+            raise ValueError(f"Ground.pad_radius: must be > 0 (got {self.pad_radius!r})")
+        object.__setattr__(self, "z", float(self.z))
+
+    def surface(self, x: float, y: float) -> float:
+        """The z a landing at (x, y) touches down on."""
+        if self.pad is not None and math.hypot(x - self.pad[0], y - self.pad[1]) <= self.pad_radius:
+            return self.pad[2]
+        return self.z
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,7 +95,8 @@ class Waypoint:
     kind : "takeoff", "waypoint" or "land"
     position : (3,)
         Local ENU metres. For ``land``, the touchdown point: the vehicle flies
-        level to above it, then descends to the ground plane (the start's z;
+        level to above it, then descends until it touches down (on the
+        :class:`Ground`'s platform when the point is on it, else on its plane;
         the position's z is ignored).
     yaw_deg : float
         Compass degrees (0 north, 90 east) to face once this waypoint is the
@@ -117,8 +164,7 @@ class Flight:
     ----------
     params : QuadrotorParams
     start : (3,)
-        Where the vehicle stands (local ENU metres); the ground plane is at
-        its z.
+        Where the vehicle stands (local ENU metres).
     waypoints : sequence of Waypoint
     speed : float
         Mission cruise speed, m/s (clipped to ``params.max_speed``).
@@ -129,6 +175,8 @@ class Flight:
         given, else north).
     record_every : int, optional
         Record a trajectory row every this many periods (0: none).
+    ground : Ground, optional
+        Where the vehicle can stand (default: the plane through ``start``).
 
     Notes
     -----
@@ -137,7 +185,7 @@ class Flight:
     """
 
     def __init__(self, params: QuadrotorParams, start, waypoints, speed: float, dt: float | None = None,
-                 *, yaw_deg: float | None = None, record_every: int = 0) -> None:
+                 *, yaw_deg: float | None = None, record_every: int = 0, ground: Ground | None = None) -> None:
         if dt is not None:
             params = params.replace(dt=dt)
         if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
@@ -153,7 +201,11 @@ class Flight:
         self._x[:3] = self.start
         self._ist = np.zeros(K.NI, np.int64)
         self._fst = np.zeros(K.NF)
-        self._fst[K.F_GROUND] = self.start[2]
+        self.ground = ground if ground is not None else Ground(float(self.start[2]))
+        self._fst[K.F_GROUND] = self.ground.z
+        if self.ground.pad is not None:
+            self._fst[K.F_PAD : K.F_PAD + 3] = self.ground.pad
+            self._fst[K.F_PADR] = self.ground.pad_radius
         self._fst[K.F_SPEED] = self.speed
         self._fst[K.F_OM : K.F_OM + 4] = params.omega_idle
         self._fst[K.F_U1] = 4 * params.b * params.omega_idle**2
@@ -323,7 +375,7 @@ class Flight:
 
     @property
     def on_ground(self) -> bool:
-        """In contact with the ground plane during the last period."""
+        """In contact with the ground (its plane or its platform) during the last period."""
         return bool(self._ist[K.I_CONTACT]) or self.landed
 
     @property
@@ -334,12 +386,12 @@ class Flight:
 
 def fly(params: QuadrotorParams, start, waypoints, speed: float, *, dt: float | None = None,
         record_dt: float = 0.05, yaw_deg: float | None = None, max_time: float | None = None,
-        obstacles=None, progress=None, progress_every: float = 10.0):
+        obstacles=None, progress=None, progress_every: float = 10.0, ground: Ground | None = None):
     """Fly ``waypoints`` from ``start`` to the end and report it.
 
     Parameters
     ----------
-    params, start, waypoints, speed, dt, yaw_deg
+    params, start, waypoints, speed, dt, yaw_deg, ground
         As for :class:`Flight`.
     record_dt : float
         Seconds between trajectory rows (rounded to whole control periods).
@@ -360,7 +412,7 @@ def fly(params: QuadrotorParams, start, waypoints, speed: float, *, dt: float | 
     """
     fl_dt = params.dt if dt is None else dt
     every = max(1, int(round(record_dt / fl_dt)))
-    flight = Flight(params, start, waypoints, speed, dt, yaw_deg=yaw_deg, record_every=every)
+    flight = Flight(params, start, waypoints, speed, dt, yaw_deg=yaw_deg, record_every=every, ground=ground)
     pts = np.vstack([flight.start[None, :]] + [w.position[None, :] for w in flight.waypoints])
     length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
     holds = float(sum(w.hold for w in flight.waypoints if w.stop))

@@ -25,7 +25,7 @@ import typer
 
 from ..atomic import check_output_path
 from ..errors import MissionFileError, MissionPlanError
-from ..simulate import SAFETY_FRACTION, check_clearance, model_params, obstacle_distance
+from ..simulate import SAFETY_FRACTION, check_above_ground, check_clearance, model_params, obstacle_distance, sim_ground
 from .app import app, fail_cleanly, is_tty, json_text, stderr, stdout
 from ..simulate import flightplan_waypoints, mission_waypoints
 from ..scene import load_scene
@@ -138,7 +138,9 @@ def fly(
             stderr.print(f"note: mission speed {speed:g} m/s exceeds the model's max_speed "
                          f"{params.max_speed:g} m/s; flying at {params.max_speed:g}", markup=False)
         dist = obstacle_distance(scn.obstacle_set) if scn is not None and len(scn.obstacles) else None
-        result = _run(params, start, wps, speed, dist, show=not json_out and is_tty())
+        ground = sim_ground(scn)
+        check_above_ground(start, wps, ground)
+        result = _run(params, start, wps, speed, dist, ground, show=not json_out and is_tty())
         _write_outputs(result, wps, trajectory, plot, label)
         _print_result(result, label, scn, json_out)
         _fail_unless_done(result, scn)
@@ -187,11 +189,11 @@ def _fly_mavlink(mission: Path, scene: Path | None, is_scene: bool, connect, sit
         fly_mavlink(plan_path, mission, connect, sitl, speedup, json_out, model, **kw)
 
 
-def _run(params, start, wps, speed, dist, show: bool):
+def _run(params, start, wps, speed, dist, ground, show: bool):
     import sitl as sim  # noqa: PLC0415 - the numba-compiled simulator, loaded only to fly
 
     if not show:
-        return sim.fly(params, start, wps, speed, obstacles=dist)
+        return sim.fly(params, start, wps, speed, obstacles=dist, ground=ground)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     with Progress(TextColumn("flying"), BarColumn(), TextColumn("{task.fields[t]:.0f} s simulated"),
@@ -201,7 +203,7 @@ def _run(params, start, wps, speed, dist, show: bool):
         def progress(t, expected):
             bar.update(task, completed=min(t / max(expected, 1e-9), 0.99), t=t)
 
-        return sim.fly(params, start, wps, speed, obstacles=dist, progress=progress)
+        return sim.fly(params, start, wps, speed, obstacles=dist, progress=progress, ground=ground)
 
 
 def _write_outputs(result, wps, trajectory: Path | None, plot: Path | None, label: str) -> None:

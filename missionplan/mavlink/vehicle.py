@@ -56,6 +56,7 @@ from ..errors import MissionPlanError
 from ..geometry.geodesy import enu_to_geodetic
 from ..geometry.polytope import point_distance
 from ..geometry.obstacles import segments_clearance_ok
+from ..simulate import sim_ground
 from .commands import PARAM_INT32, PARAM_REAL32, Commands
 from .onboard import OnboardPlan, onboard_plan
 from .protocol import MISSION_ITEM_TIMEOUT_S, MISSION_RETRIES, MissionProtocol, _Upload
@@ -149,6 +150,7 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
         self.speedup = float(speedup)
         self.scene = scene
         self.origin, self.home, self.start, self.default_speed = _frame(scene, home)
+        self.ground = sim_ground(scene) if sim is not None and hasattr(sim, "Ground") else None
         self.params = params if params is not None else sim.QuadrotorParams()
         self.dt = dt
         self.body_radius = float(body_radius)
@@ -404,6 +406,8 @@ class MavlinkVehicle(Commands, Telemetry, MissionProtocol):
         speed = plan.speed if plan.speed is not None else self.default_speed
         if self.flight is None:
             kwargs = {} if self.dt is None else {"dt": self.dt}
+            if self.ground is not None:  # the scene's ground, and the platform of a start above it
+                kwargs["ground"] = self.ground
             self.flight = self._sim.Flight(self.params, self.position.copy(), plan.waypoints[k:], speed, **kwargs)
             self.t0_offset = self.t
             self.wp_offset = k
