@@ -6,6 +6,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from . import _interrupt
 from .errors import ExportError
 
 __all__ = ["write_atomic", "check_output_path"]
@@ -52,8 +53,13 @@ def write_atomic(path, data: str | bytes) -> Path:
         with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": ""})) as fh:
             fh.write(data)
         os.chmod(tmp, 0o644)
+        if _interrupt.received():  # Ctrl-C came and something swallowed it: never put a file in place after one
+            raise KeyboardInterrupt
         os.replace(tmp, path)
     except OSError as exc:
         Path(tmp).unlink(missing_ok=True)
         raise ExportError(f"output {str(path)!r}: cannot write ({exc.strerror})") from None
+    except BaseException:  # Ctrl-C between the temporary and the rename: no temporary left behind
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return path

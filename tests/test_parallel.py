@@ -98,24 +98,51 @@ def test_memory_estimate_fails_before_allocating(monkeypatch):
         plan(parse_scene(_grid()))
 
 
-def test_ctrl_c_stops_cleanly(tmp_path):
-    """SIGINT during planning: exit 130, no traceback, nothing written."""
-    raw = examples.pylon_grid(8, 6)
-    scene = tmp_path / "big.yaml"
-    scene.write_text(yaml.safe_dump(raw))
-    out = tmp_path / "big.plan"
+def _interrupt_build(folder, scene, delay: float) -> tuple[int | None, str]:
+    """Start ``missionplan build`` in ``folder``, SIGINT it after ``delay`` s: (status, stderr); None if it ended first."""
+    out = folder / "big.plan"
     env = dict(os.environ, PYTHONPATH=ROOT)
     proc = subprocess.Popen([sys.executable, "-m", "missionplan", "build", str(scene), "-o", str(out), "--workers", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
-    time.sleep(4.0)
-    assert proc.poll() is None, "the build ended before it could be interrupted"
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=folder)
+    time.sleep(delay)
+    if proc.poll() is not None:
+        proc.communicate()
+        return None, ""
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    # 130, or killed by the SIGINT itself (a shell shows that as 130 too): it happens, rarely, when the
-    # signal lands in a native library's own handler (numba/LLVM); nothing is printed then.
-    assert proc.returncode in (130, -signal.SIGINT), err[-1500:]
-    assert "Traceback" not in err and ("interrupted" in err or proc.returncode < 0), err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.yaml"]
+    return proc.returncode, err
+
+
+@pytest.fixture(scope="module")
+def grid_scene(tmp_path_factory):
+    scene = tmp_path_factory.mktemp("grid") / "big.yaml"
+    scene.write_text(yaml.safe_dump(examples.pylon_grid(8, 6)))
+    return scene
+
+
+def test_ctrl_c_stops_cleanly(tmp_path, grid_scene):
+    """SIGINT during planning: exit 130, the one line, nothing written (not even a temporary)."""
+    code, err = _interrupt_build(tmp_path, grid_scene, 4.0)
+    assert code is not None, "the build ended before it could be interrupted"
+    assert code == 130 and err.strip() == "interrupted", (code, err[-1500:])
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("delay", [0.4, 0.7, 1.0, 1.5])
+def test_ctrl_c_while_starting_up(tmp_path, grid_scene, delay):
+    """SIGINT while the command line imports (numpy, scipy, the planner, numba): the same one line and 130.
+
+    Before, about one such interrupt in six killed ``python -m missionplan``
+    by SIGINT itself (status -2, nothing printed: CPython's exec() flag, see
+    missionplan/_interrupt.py), or exited 130 silently, or 1 with numba's
+    ImportError. (The interpreter's own first ~0.06 s, before any missionplan
+    code runs, stay Python's: not tested.)
+    """
+    code, err = _interrupt_build(tmp_path, grid_scene, delay)
+    if code is None:
+        pytest.skip(f"the build ended within {delay} s")
+    assert code == 130 and err.strip() == "interrupted", (code, err[-1500:])
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_roadmap_memory_estimate_names_the_knob(monkeypatch):

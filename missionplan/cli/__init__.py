@@ -8,17 +8,26 @@ modules load lazily (:data:`missionplan.cli.app.COMMANDS`): ``missionplan
 
 from __future__ import annotations
 
-from .app import app
+from .. import _interrupt
+
+_interrupt.install()  # the console script imports this package first: Ctrl-C is recorded from here on
+
+from .app import app  # noqa: E402 - after the handler, so an interrupt while it imports is recorded too
 
 __all__ = ["app", "main"]
 
 
 def main() -> None:
-    """Console entry point (Ctrl-C before a command's own handling: exit 130, no traceback)."""
+    """Console entry point: Ctrl-C anywhere, whatever it became, is ``interrupted`` and exit 130."""
     try:
         app()
-    except KeyboardInterrupt:
-        import sys
-
-        sys.stderr.write("interrupted\n")
-        raise SystemExit(130) from None
+    except SystemExit as exc:
+        if _interrupt.received() and exc.code != 130:
+            raise SystemExit(_interrupt.report()) from None
+        if exc.code == 130:
+            _interrupt.report()
+        raise
+    except BaseException:
+        if not _interrupt.received():
+            raise
+        raise SystemExit(_interrupt.report()) from None

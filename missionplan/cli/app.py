@@ -14,7 +14,7 @@ from rich.console import Console
 from typer._click import exceptions as click_errors  # typer 0.2x vendors click: its exceptions live here
 
 from ..errors import MissionPlanError
-from .. import __version__
+from .. import __version__, _interrupt
 
 __all__ = ["app", "stderr", "stdout", "fail_cleanly", "json_text", "COMMANDS", "Command"]
 
@@ -89,7 +89,21 @@ class _OneLineErrors(typer.core.TyperGroup):
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
         try:
-            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+            rv = self._one_line(args, prog_name, complete_var, **extra)
+        except SystemExit:
+            raise
+        except BaseException:
+            if _interrupt.received():  # an interrupt, whatever it became (ImportError inside numba's import...)
+                sys.exit(_interrupt.report())
+            raise
+        if rv == 130 or _interrupt.received():  # typer's silent Exit(130) for an interrupt while parsing
+            sys.exit(_interrupt.report())
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+    def _one_line(self, args, prog_name, complete_var, **extra):
+        """Click's main without its standalone error handling: usage errors as one line."""
+        try:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
         except click_errors.NoArgsIsHelpError as exc:
             typer.echo(exc.ctx.get_help() if exc.ctx is not None else str(exc))
             sys.exit(0)
@@ -99,7 +113,6 @@ class _OneLineErrors(typer.core.TyperGroup):
         except typer.Abort:
             print("aborted", file=sys.stderr)
             sys.exit(1)
-        sys.exit(rv if isinstance(rv, int) else 0)
 
 
 app = typer.Typer(
@@ -130,13 +143,11 @@ def fail_cleanly():
         stderr.print(f"error: {exc}", markup=False)
         raise typer.Exit(exc.exit_code) from None
     except KeyboardInterrupt:
-        stderr.print("interrupted", markup=False)
-        raise typer.Exit(130) from None
+        raise typer.Exit(_interrupt.report()) from None
     except SystemError as exc:  # Ctrl-C inside a numba kernel surfaces as "returned a result with an exception set"
-        if not isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+        if not isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt) and not _interrupt.received():
             raise
-        stderr.print("interrupted", markup=False)
-        raise typer.Exit(130) from None
+        raise typer.Exit(_interrupt.report()) from None
 
 
 def _finite(obj):

@@ -1,0 +1,65 @@
+"""Ctrl-C at the command line: one ``interrupted`` line and exit 130, whatever the interrupt became.
+
+Three things turned an interrupt into something else (issue 12, about one
+build in six interrupted in its first seconds):
+
+* ``python -m missionplan`` died from SIGINT itself (status -2, nothing
+  printed) even though the interrupt was caught: CPython's ``exec()`` of a
+  string (every ``@dataclass`` and ``namedtuple`` made while modules import)
+  sets an "unhandled KeyboardInterrupt" flag when a KeyboardInterrupt leaves
+  it, *even if it is caught later*, and ``Py_RunMain`` (``-m``, not a script)
+  then kills the process with SIGINT at exit. Any later ``exec()`` of a
+  string that completes clears the flag; :func:`report` runs one.
+* Typer turns a KeyboardInterrupt during argument parsing or a command's
+  lazy import into a silent ``Exit(130)``; numba's C import code turns one
+  into ``ImportError: numba._devicearray failed to import``, and one inside a
+  numba kernel surfaces as SystemError.
+* An interrupt swallowed on the way could still let a build write its file.
+
+So :func:`install` records that SIGINT arrived (then raises
+KeyboardInterrupt as Python's own handler does), the command line's
+outermost layers ask :func:`received` whatever came out, and
+:func:`missionplan.atomic.write_atomic` refuses to put a file in place
+after one. Imports nothing (it runs before the command line is imported).
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+
+__all__ = ["install", "received", "report"]
+
+_state = {"received": False, "reported": False}
+
+
+def _on_sigint(signum, frame):
+    _state["received"] = True
+    raise KeyboardInterrupt
+
+
+def install() -> None:
+    """Record SIGINT from now on (main thread only; a SIGINT someone ignores or handles stays theirs)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _on_sigint)
+
+
+def received() -> bool:
+    """A SIGINT arrived since :func:`install`."""
+    return _state["received"]
+
+
+def report() -> int:
+    """Print ``interrupted`` (once), clear CPython's unhandled-interrupt flag, return the exit status 130."""
+    if not _state["reported"]:
+        _state["reported"] = True
+        try:
+            sys.stderr.write("interrupted\n")
+            sys.stderr.flush()
+        except (OSError, ValueError):  # stderr closed: the status still says it
+            pass
+    exec("pass")  # noqa: S102 - a completed exec() of a string resets the flag that makes `-m` die by SIGINT
+    return 130
