@@ -101,3 +101,89 @@ def test_a_failed_lp_falls_back_to_the_ascent(monkeypatch):
     opt = _length(p, brute_force(np.rint(D * 1e6)))
     b = held_karp_bound(p, opt * 1.2)
     assert b.method in ("held-karp", "held-karp (optimal)") and 0.9 * opt <= b.value <= opt + 1e-6
+
+
+def _random_layers(rng, n, count):
+    from missionplan.planning.layers import Layers
+
+    layers = Layers(n)
+    for _ in range(count):
+        k = int(rng.integers(1, 6))
+        lab = rng.integers(-1, k, n)
+        layers.add(lab, k)
+    return layers
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_sparse_certificate_is_the_dense_one(seed):
+    """The k-d tree finds every pair with a positive r_e: the same value as summing over the full matrix."""
+    from missionplan.planning.layers import sparse_certificate
+    from missionplan.planning.subtour import certificate
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(20, 160))
+    p = rng.uniform(0, 30, (n, 3)) * ([1, 1, 0.05] if seed % 2 else 1)
+    p[-3:] = p[:3]  # duplicate points: pairs at distance 0
+    D = np.linalg.norm(p[:, None] - p[None], axis=2)
+    layers = _random_layers(rng, n, int(rng.integers(0, 5)))
+    u = rng.normal(1.0, 2.0, n)
+    y = rng.uniform(0, 3, layers.count) * (rng.random(layers.count) < 0.7)
+    dense = certificate(D, u, layers.masks(), y)
+    assert sparse_certificate(p, u, layers, y) == pytest.approx(dense, rel=1e-12, abs=1e-9)
+
+
+@pytest.mark.parametrize("n", [5, 7, 9])
+def test_the_sparse_lp_is_below_the_optimal_tour(n):
+    from missionplan.planning.sparse_subtour import sparse_subtour_bound
+
+    rng = np.random.default_rng(100 + n)
+    for _ in range(10):
+        p = rng.uniform(0, 20, (n, 3)) * rng.uniform(0.01, 1, 3)
+        D = np.linalg.norm(p[:, None] - p[None], axis=2)
+        opt = _length(p, brute_force(np.rint(D * 1e6)))
+        value, _ = sparse_subtour_bound(p, lkh_euclidean(p))
+        assert 0.9 * opt <= value <= opt + 1e-6, (value, opt)
+
+
+@pytest.mark.parametrize("flat", [False, True])
+def test_the_sparse_lp_on_many_points(flat):
+    """Above the dense LP's limit: below the LKH tour, and as tight as the dense LP on the same points."""
+    from missionplan.planning.subtour import subtour_bound
+
+    rng = np.random.default_rng(5)
+    p = rng.uniform(0, 100, (600, 3)) * ([1, 1, 0.02] if flat else 1)
+    t = lkh_euclidean(p)
+    L = _length(p, t)
+    b = held_karp_bound(p, L, t)
+    assert b.method == "held-karp (sparse subtour LP)"
+    assert 0.985 * L <= b.value <= L, (b, L)
+    D = np.linalg.norm(p[:, None] - p[None], axis=2)
+    dense, _, _ = subtour_bound(D, t)
+    assert b.value >= dense - 1e-3 * L, (b.value, dense)
+
+
+def test_a_pylon_grid_bound_is_tight():
+    """8 x 5 pylons (1,200 points): the bound the old ascent left 3 % below the tour is now within 1 %."""
+    from missionplan import examples
+    from missionplan.scene import parse_scene
+
+    sc = parse_scene(examples.pylon_grid(8, 5))
+    p = np.vstack([sc.depot[None], sc.points])
+    t = lkh_euclidean(p)
+    L = _length(p, t)
+    b = held_karp_bound(p, L, t)
+    assert 0.99 * L <= b.value <= L, (b, L)
+
+
+def test_a_failed_sparse_lp_falls_back_to_the_ascent(monkeypatch):
+    import missionplan.planning.sparse_subtour as sparse
+
+    def fail(self):
+        raise RuntimeError("sparse subtour LP: kNotset")
+
+    monkeypatch.setattr(sparse._SparseLP, "solve", fail)
+    p = np.random.default_rng(4).uniform(0, 50, (450, 3))
+    t = lkh_euclidean(p)
+    L = _length(p, t)
+    b = held_karp_bound(p, L, t)
+    assert b.method.startswith("held-karp") and "LP" not in b.method and 0.95 * L <= b.value <= L

@@ -11,18 +11,29 @@ For penalties ``pi`` on the nodes, a tour's length equals its length under
     L(pi) = (minimum 1-tree weight under d + pi) - 2 sum(pi)
 
 is at most the optimal tour for **any** ``pi`` (Held and Karp 1970, 1971).
-The best ``L`` over all ``pi`` is the value of the subtour LP. Up to
-:data:`LP_LIMIT` nodes that LP is solved directly
-(:mod:`missionplan.planning.subtour`: HiGHS with cut and pair generation,
-certified by weak duality over every pair; bridge: 0.995 of the
-straight-line tour in about 0.05 s, without numba). Beyond, subgradient ascent (``pi += t (degree - 2)``, Polyak steps towards the
-LKH straight-line tour as the target, halved after ``iterations / 30``
-iterations without a gain) raises it; the best ``L`` seen is reported
-(bridge: 0.994 of the straight-line tour; 1,441 random points: 0.997). Each 1-tree is exact (Prim over all pairs, O(n^2)), so the
-iteration count is cut on large scenes to keep about :data:`WORK` pair
-evaluations; beyond :data:`DENSE_LIMIT` nodes a cheaper bound is used:
-each node of a tour has two edges, at least as long as its two nearest
-neighbours, so the tour is at least half the sum of those two distances.
+The best ``L`` over all ``pi`` is the value of the subtour LP, and that LP
+is what is solved, its value proven by weak duality over every pair (any
+node values and non-negative cut values certify a bound, whatever the LP
+missed):
+
+* up to :data:`LP_LIMIT` points on the full distance matrix
+  (:mod:`missionplan.planning.subtour`; bridge: 0.995 of the straight-line
+  tour in about 0.05 s, without numba);
+* beyond, on sparse candidate pairs (nearest neighbours, nearest outside
+  the point's cluster, the tour's edges) with cuts in layers: components of
+  the support (the clusters' nested moats) and exact minimum cuts inside
+  stretches of the tour; the certificate finds every pair that can lower it
+  with a k-d tree (:mod:`missionplan.planning.sparse_subtour`,
+  :mod:`missionplan.planning.layers`). Pylon grids: 0.993 of the
+  straight-line tour at 3,600 points.
+
+If HiGHS ever fails, subgradient ascent on exact 1-trees (``pi += t (degree
+- 2)``, Polyak steps towards the LKH straight-line tour, halved after
+``iterations / 30`` iterations without a gain, O(n^2) Prim per 1-tree, cut
+to about :data:`WORK` pair evaluations) proves a bound instead, and beyond
+:data:`DENSE_LIMIT` points a cheaper one: each node of a tour has two
+edges, at least as long as its two nearest neighbours, so the tour is at
+least half the sum of those two distances.
 """
 
 from __future__ import annotations
@@ -31,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .sparse_subtour import sparse_subtour_bound
 from .subtour import subtour_bound
 
 __all__ = ["TourBound", "held_karp_bound", "DENSE_LIMIT", "LP_LIMIT", "WORK", "MAX_ITERATIONS"]
@@ -74,19 +86,31 @@ def held_karp_bound(points, upper: float, tour=None) -> TourBound:
     if n < 3:
         two = 2.0 * float(np.linalg.norm(pts[1] - pts[0])) if n == 2 else 0.0
         return TourBound(two, "exact", 0)
+    closed = list(range(n)) + [0] if tour is None else tour
+    try:  # HiGHS did not reach an optimum (never seen): the older bounds below still hold
+        return _subtour_lp(pts, upper, closed)
+    except RuntimeError:
+        pass
     if n > DENSE_LIMIT:
         return _nearest_neighbour_bound(pts)
-    if n <= LP_LIMIT:
-        D = np.linalg.norm(pts[:, None] - pts[None], axis=2)
-        try:
-            value, rounds, integral = subtour_bound(D, list(range(n)) + [0] if tour is None else tour)
-        except RuntimeError:  # HiGHS did not reach an optimum (never seen): the ascent below still proves a bound
-            pass
-        else:
-            return TourBound(float(min(value, upper)), "held-karp (optimal)" if integral else "held-karp (subtour LP)",
-                             rounds)
+    return _ascent(pts, upper)
+
+
+def _subtour_lp(pts, upper: float, closed) -> TourBound:
+    """The subtour LP's certificate: dense up to :data:`LP_LIMIT` points, on sparse candidate pairs beyond."""
+    if len(pts) > LP_LIMIT:
+        value, rounds = sparse_subtour_bound(pts, closed)
+        return TourBound(float(min(value, upper)), "held-karp (sparse subtour LP)", rounds)
+    D = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+    value, rounds, integral = subtour_bound(D, closed)
+    return TourBound(float(min(value, upper)), "held-karp (optimal)" if integral else "held-karp (subtour LP)", rounds)
+
+
+def _ascent(pts, upper: float) -> TourBound:
+    """Held and Karp's subgradient ascent on exact 1-trees (the fallback if HiGHS fails)."""
     from ._hk_kernel import one_tree  # numba code: compiled on first use, cached
 
+    n = len(pts)
     iters = int(min(MAX_ITERATIONS, max(1, WORK // (n * n))))
     patience = max(3, iters // 30)  # a slow step decay: fast halving stalls the ascent (bridge: 0.952 vs 0.994)
     pi = np.zeros(n)

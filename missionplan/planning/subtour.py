@@ -130,13 +130,18 @@ class _LP:
 
     def solve(self):
         """Solve from the last basis: (node duals u, cut duals y); ``self.x`` the pairs' values."""
-        self.h.run()
-        if self.h.getModelStatus() != _core.HighsModelStatus.kOptimal:  # the tour's edges keep it feasible
-            raise RuntimeError(f"subtour LP: {self.h.getModelStatus()}")
-        sol = self.h.getSolution()
-        self.x = np.asarray(sol.col_value)
-        dual = np.asarray(sol.row_dual)
-        return dual[:self.n], dual[self.n:]
+        self.x, u, y = solve_highs(self.h, self.n, "subtour LP")
+        return u, y
+
+
+def solve_highs(h, n: int, what: str):
+    """Run HiGHS from its last basis: (column values, first ``n`` row duals, the other row duals)."""
+    h.run()
+    if h.getModelStatus() != _core.HighsModelStatus.kOptimal:  # the tour's edges keep it feasible
+        raise RuntimeError(f"{what}: {h.getModelStatus()}")
+    sol = h.getSolution()
+    dual = np.asarray(sol.row_dual)
+    return np.asarray(sol.col_value), dual[:n], dual[n:]
 
 
 def _violated(n, edges, x) -> list:
