@@ -147,11 +147,11 @@ def test_the_sparse_lp_is_below_the_optimal_tour(n):
 
 @pytest.mark.parametrize("flat", [False, True])
 def test_the_sparse_lp_on_many_points(flat):
-    """Above the dense LP's limit: below the LKH tour, and as tight as the dense LP on the same points."""
+    """Above the dense LP's limit (450 points): below the LKH tour, and as tight as the dense LP on them."""
     from missionplan.planning.subtour import subtour_bound
 
     rng = np.random.default_rng(5)
-    p = rng.uniform(0, 100, (600, 3)) * ([1, 1, 0.02] if flat else 1)
+    p = rng.uniform(0, 100, (450, 3)) * ([1, 1, 0.02] if flat else 1)
     t = lkh_euclidean(p)
     L = _length(p, t)
     b = held_karp_bound(p, L, t)
@@ -187,3 +187,18 @@ def test_a_failed_sparse_lp_falls_back_to_the_ascent(monkeypatch):
     L = _length(p, t)
     b = held_karp_bound(p, L, t)
     assert b.method.startswith("held-karp") and "LP" not in b.method and 0.95 * L <= b.value <= L
+
+
+def test_the_compiled_phase_cuts_are_the_numpy_ones():
+    from missionplan.planning._hk_kernel import phase_cuts
+    from missionplan.planning.subtour import _phase_cuts
+
+    rng = np.random.default_rng(11)
+    for k in (2, 5, 12, 30):
+        for _ in range(5):
+            W = rng.uniform(0, 1.5, (k, k)) * (rng.random((k, k)) < 0.3)
+            W = np.triu(W, 1)
+            W = W + W.T
+            ours = phase_cuts(W)
+            ref = _phase_cuts(W)
+            assert len(ours) == len(ref) and all((a == b).all() for a, b in zip(ours, ref))

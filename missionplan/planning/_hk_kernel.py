@@ -65,3 +65,53 @@ def one_tree(pts, pi):  # pragma: no cover - compiled
     deg[ia] += 1
     deg[ib] += 1
     return total, deg
+
+
+@njit(cache=True)
+def phase_cuts(W):  # pragma: no cover - compiled
+    """Stoer and Wagner's phases on the dense weights ``W`` (k, k): every phase cut lighter than 2 (bool rows).
+
+    The same phases as :func:`missionplan.planning.subtour._phase_cuts`, compiled.
+    """
+    k = W.shape[0]
+    W = W.copy()
+    members = np.eye(k, dtype=np.bool_)
+    alive = np.ones(k, np.bool_)
+    out = np.zeros((k, k), np.bool_)
+    found = 0
+    key = np.zeros(k)
+    inside = np.zeros(k, np.bool_)
+    for left in range(k, 1, -1):
+        for v in range(k):
+            inside[v] = not alive[v]
+            key[v] = 0.0
+        s = -1
+        t = -1
+        for _ in range(left):
+            best = -np.inf
+            v = -1
+            for j in range(k):
+                if not inside[j] and key[j] > best:
+                    best = key[j]
+                    v = j
+            s, t = t, v
+            inside[v] = True
+            for j in range(k):
+                key[j] += W[v, j]
+        cut = 0.0
+        for j in range(k):
+            cut += W[t, j]
+        if cut < 2.0 - 1e-6:
+            out[found] = members[t]
+            found += 1
+        for j in range(k):
+            W[s, j] += W[t, j]
+            W[j, s] += W[j, t]
+        W[s, s] = 0.0
+        for j in range(k):
+            W[t, j] = 0.0
+            W[j, t] = 0.0
+        for j in range(k):
+            members[s, j] = members[s, j] or members[t, j]
+        alive[t] = False
+    return out[:found]

@@ -28,7 +28,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from .layers import Layers, positive_pairs
-from .subtour import _phase_cuts, solve_highs
+from .subtour import solve_highs
 
 __all__ = ["sparse_subtour_bound", "NEIGHBOURS", "MAX_ROUNDS"]
 
@@ -124,6 +124,8 @@ def _region_cuts(edges, x, position, shift) -> list:
     holding that node is a set of the stretch whose cut in the whole graph
     weighs the same: a violated subtour constraint.
     """
+    from ._hk_kernel import phase_cuts  # numba code: compiled on first use, cached (large scenes only)
+
     n = len(position)
     on = x > _EPS
     e, w = edges[on], x[on]
@@ -147,7 +149,7 @@ def _region_cuts(edges, x, position, shift) -> list:
         np.add.at(W, (ga, gb), w[touch])
         np.add.at(W, (gb, ga), w[touch])
         np.fill_diagonal(W, 0.0)
-        for side in _phase_cuts(W):
+        for side in phase_cuts(W):
             side = ~side if side[k] else side
             S = nodes[side[group]]
             if 0 < len(S) < n:  # a stretch holding every point: its whole is no cut
