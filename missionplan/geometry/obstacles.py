@@ -70,8 +70,11 @@ def _near_box(lo_cols: np.ndarray, hi_cols: np.ndarray, lo: np.ndarray, hi: np.n
     return out
 
 
-#: Above this many obstacles, box overlaps come from a k-d tree, not a scan per obstacle.
-_TREE_FROM = 8
+#: Above this many obstacles, box overlaps come from a k-d tree, not a scan per obstacle. Long thin
+#: obstacles (a truss tower's 36 members) give the tree's centre-distance search a reach as long as
+#: the longest member, so nearly every pair comes back and is filtered: the scan was 3.6 times cheaper
+#: there (plan 4.32 -> 1.20 CPU s), 10 % cheaper on a grid of 48 pylons, 2 % dearer at 120 (one run each).
+_TREE_FROM = 64
 
 
 def _overlaps(obstacles: "ObstacleSet", lo_q: np.ndarray, hi_q: np.ndarray, margin: float):

@@ -29,7 +29,8 @@ class Zone:
     Attributes
     ----------
     label : str
-        The obstacles' ``zone`` label, else the first obstacle's name.
+        The obstacles' ``zone`` label, else the first obstacle's name (a mesh
+        obstacle's, not its convex part's ``<name>#<k>``).
     obstacles : (o,) int
         Indices into ``scene.obstacles``.
     points : (k,) int
@@ -126,7 +127,7 @@ def partition(scene) -> tuple:
         for c in range(cluster.max() + 1):
             members = np.flatnonzero(cluster == c)
             first = scene.obstacles[members[0]]
-            label = first.zone if first.zone is not None else first.name
+            label = first.zone if first.zone is not None else (first.mesh.name if first.mesh is not None else first.name)
             groups.append((members, np.flatnonzero(owner == c), label))
     zones = []
     for members, pts, label in groups:

@@ -22,6 +22,7 @@ nearest leg per mesh (the build report's ``meshes`` rows).
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,13 +53,18 @@ def _indexes(scene) -> list:
     return [triangle_index(m) for m in scene.meshes]
 
 
-def mesh_leg_distances(polyline, scene) -> np.ndarray:
-    """(legs, meshes) distance of each leg ``polyline[i] -> polyline[i + 1]`` to each mesh of ``scene``.
+#: scene -> {polyline bytes: (distances, seconds)}: the build's certificate and its report's mesh rows
+#: measure the same polylines; the second asks here instead of measuring the triangles again.
+_MEASURED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
-    0 where a leg crosses a triangle; every leg of a polyline whose first
-    point is inside a solid mesh also gets 0 for that mesh.
-    """
-    p = np.asarray(polyline, float).reshape(-1, 3)
+
+def _measured(p: np.ndarray, scene) -> tuple[np.ndarray, float]:
+    """:func:`mesh_leg_distances` of ``p`` and the seconds it took, measured once per scene and polyline."""
+    memo = _MEASURED.setdefault(scene, {})
+    key = p.tobytes()
+    if key in memo:
+        return memo[key]
+    t0 = time.perf_counter()
     out = np.full((max(len(p) - 1, 0), len(scene.meshes)), np.inf)
     c = float(scene.vehicle.clearance)
     for j, index in enumerate(_indexes(scene)):
@@ -67,7 +73,21 @@ def mesh_leg_distances(polyline, scene) -> np.ndarray:
         out[:, j] = index.segment_distances(p[:-1], p[1:], exact_below=c + EXACT_MARGIN)
         if index.inside(p[:1])[0]:
             out[:, j] = 0.0
-    return out
+    out.setflags(write=False)
+    if len(memo) >= 64:  # sorties of one build: a few; never grows without bound
+        memo.clear()
+    memo[key] = (out, time.perf_counter() - t0)
+    return memo[key]
+
+
+def mesh_leg_distances(polyline, scene) -> np.ndarray:
+    """(legs, meshes) distance of each leg ``polyline[i] -> polyline[i + 1]`` to each mesh of ``scene``.
+
+    0 where a leg crosses a triangle; every leg of a polyline whose first
+    point is inside a solid mesh also gets 0 for that mesh. Measured once
+    per scene and polyline (read-only result).
+    """
+    return _measured(np.ascontiguousarray(np.asarray(polyline, float).reshape(-1, 3)), scene)[0]
 
 
 def mesh_measure(polyline, scene) -> tuple[np.ndarray, list]:
@@ -118,9 +138,8 @@ def certify_polyline(polyline, scene, *, labels=None, tolerance: float = 0.0, wh
     p = np.asarray(polyline, float).reshape(-1, 3)
     if not scene.meshes or len(p) < 2:
         return []
-    t0 = time.perf_counter()
-    d = mesh_leg_distances(p, scene)
-    seconds = (time.perf_counter() - t0) / len(scene.meshes)
+    d, seconds = _measured(np.ascontiguousarray(p), scene)  # the build's certificate measured it already
+    seconds /= len(scene.meshes)
     c = float(scene.vehicle.clearance)
     bad = np.argwhere(d < c - tolerance)
     if len(bad):

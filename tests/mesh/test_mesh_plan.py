@@ -128,3 +128,26 @@ def test_too_coarse_a_decomposition_names_concavity(mesh_dir, mesh_scene):
     """A courtyard point the convex parts swallow is refused naming concavity, not as an obstacle hit."""
     with pytest.raises(SceneError, match=r"obstacles\[model\]\.mesh\.concavity: .*too coarse.*lower concavity"):
         mesh_scene(mesh_dir, "ubuilding.obj", [[6.0, 6.0, 2.0]], start=(6, -6, 0), concavity=1.0)
+
+
+def test_zone_named_after_the_mesh_and_triangles_measured_once(mesh_dir, mesh_scene, monkeypatch):
+    """Issue 10 minors: an unlabelled mesh's zone is 'model' (not its part 'model#0'); the build's certificate
+    and the report's mesh rows share one measurement of the triangles."""
+    from missionplan.geometry import meshdist
+    from missionplan.verify.mesh import certify_missions, mesh_report
+
+    s = mesh_scene(mesh_dir, "two.obj", [[5.0, 1.0, 2.0], [1.0, -1.5, 2.0], [9.0, 3.5, 2.0]], start=(5, -5, 0))
+    p = plan(s)
+    assert p.zones and {z.label for z in p.zones} == {"model"}
+    calls = []
+    measure = meshdist.TriangleIndex.segment_distances
+
+    def counted(self, *a, **kw):
+        calls.append(1)
+        return measure(self, *a, **kw)
+
+    monkeypatch.setattr(meshdist.TriangleIndex, "segment_distances", counted)
+    m = from_plan(p)
+    assert certify_mission(m, s) >= s.vehicle.clearance  # the build's gate
+    rows, run = mesh_report(s, certify_missions([m], s))  # the report's rows
+    assert len(calls) == 1 and rows[0]["min_distance"] >= s.vehicle.clearance and "certify" in run["model"]
