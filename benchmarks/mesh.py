@@ -7,7 +7,8 @@ Cases (all in a private ``XDG_CACHE_HOME``, so the user's cache is untouched):
    from scratch (a cold cache, as ``build --no-cache``): seconds, parts, margin. Then the
    build (load, plan, mission, certification; no file written) with the
    cache warm, against the same scene given as its convex parts
-   (``vertices`` obstacles, no mesh): the issue's target is cached <= parts + 1 s.
+   (plain polytope obstacles built in memory, no mesh; their load is free):
+   the issue's target is cached <= parts + 1 s.
 2. The shipped mesh scenes ``missions/arch_bridge.yaml`` and
    ``missions/truss_tower.yaml``: faces, parts, decomposition time (no
    cache), cached build time, certified minimum distance, and the share of
@@ -22,6 +23,7 @@ Prints a table and writes ``benchmarks/results/mesh.csv``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import sys
@@ -36,6 +38,7 @@ os.environ["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="missionplan-bench-cache-
 from missionplan.mission import from_plan  # noqa: E402
 from missionplan.planning import plan  # noqa: E402
 from missionplan.scene import load_scene, parse_scene  # noqa: E402
+from missionplan.scene.model import Obstacle  # noqa: E402
 from missionplan.verify.certify import certify_mission  # noqa: E402
 
 
@@ -62,12 +65,15 @@ def torus_scene(folder: Path) -> dict:
             "planner": {"intermediate_points": 1000, "global_intermediate_points": 500}}
 
 
-def as_parts(raw: dict, scene) -> dict:
-    """The same scene with the mesh replaced by its (enlarged) convex parts as ``vertices`` obstacles."""
-    out = dict(raw)
-    out["obstacles"] = [{"name": o.name, "vertices": o.polytope.vertices.tolist(), "zone": "torus"}
-                        for o in scene.obstacles]
-    return out
+def as_parts(scene):
+    """The same scene with the mesh replaced by its (enlarged) convex parts as plain polytope obstacles.
+
+    Built in memory: a part of the 50,000-face torus has up to about 12,000
+    vertices, beyond the 10,000 a ``vertices`` obstacle may list in a scene
+    file. Each part is a fresh Polytope (nothing cached from the mesh build).
+    """
+    parts = tuple(Obstacle(o.name, dataclasses.replace(o.polytope), zone="torus") for o in scene.obstacles)
+    return dataclasses.replace(scene, obstacles=parts, mesh_fields=())
 
 
 def median(rows, k):
@@ -83,8 +89,7 @@ def torus_case(repeat: int) -> list[dict]:
     decompose = time.perf_counter() - t0
     f = first.mesh_fields[0]
     cached = [build(lambda: parse_scene(raw, source=src)) for _ in range(repeat)]
-    parts_raw = as_parts(raw, cached[0][3])
-    parts = [build(lambda: parse_scene(parts_raw, source=src)) for _ in range(repeat)]
+    parts = [build(lambda: as_parts(cached[0][3])) for _ in range(repeat)]
     return [{"case": "torus-50k", "faces": len(f.source.faces), "parts": len(f.decomposition.parts),
              "margin_mm": round(1000 * f.decomposition.margin, 2), "decompose_s": round(decompose, 2),
              "cached_build_s": round(median(cached, 0), 2), "parts_build_s": round(median(parts, 0), 2),

@@ -136,10 +136,10 @@ def _points_clear(x: np.ndarray, poly: Polytope, clearance: float) -> np.ndarray
 
     The largest face-plane distance is a lower bound on the distance: a
     point at least ``clearance`` beyond some face plane is clear. A
-    many-faced polytope is decided by its
-    :func:`~missionplan.geometry.polytope.shells` first (clear of the outer
-    one is clear, nearer than ``clearance`` to the inner one is not); only
-    points between the two are measured, against the triangles near them.
+    many-faced polytope takes that bound from its outer
+    :func:`~missionplan.geometry.polytope.shells` (which contains it), then
+    refuses points nearer than ``clearance`` to the inner one (inside it);
+    only the points left are measured, against the triangles near them.
     """
     ok = np.ones(len(x), bool)
     sh = shells(poly)
@@ -147,8 +147,7 @@ def _points_clear(x: np.ndarray, poly: Polytope, clearance: float) -> np.ndarray
     if sh is None:
         ok[todo] = point_distance(x[todo], poly) >= clearance
         return ok
-    inner, outer = sh
-    todo = todo[near_point_distance(x[todo], outer, clearance) < clearance]
+    inner = sh[0]
     near_inner = near_point_distance(x[todo], inner, clearance) < clearance
     ok[todo[near_inner]] = False
     todo = todo[~near_inner]
@@ -164,9 +163,10 @@ def _segments_clear(P: np.ndarray, Q: np.ndarray, poly: Polytope, clearance: flo
     (a segment meeting it is not), then exact distances. A many-faced
     polytope runs those steps on its
     :func:`~missionplan.geometry.polytope.shells` (the outer one pushed out,
-    the inner one as it is), then drops segments clear of the outer one and
-    refuses those nearer than ``clearance`` to the inner one; only segments
-    between the two are measured, against the triangles near them.
+    the inner one as it is), then refuses segments nearer than
+    ``clearance`` to the inner one; only the segments left (a thin band
+    around the clearance: on a 10,000-vertex ball about 5 % of those that
+    reach this step) are measured, against the triangles near them.
     """
     ok = np.ones(len(P), bool)
     sh = shells(poly)
@@ -178,7 +178,6 @@ def _segments_clear(P: np.ndarray, Q: np.ndarray, poly: Polytope, clearance: flo
     if sh is None:
         ok[todo] = segment_distance(P[todo], Q[todo], poly) >= clearance
         return ok
-    todo = todo[near_segment_distance(P[todo], Q[todo], outer, clearance) < clearance]
     near_inner = near_segment_distance(P[todo], Q[todo], inner, clearance) < clearance
     ok[todo[near_inner]] = False
     todo = todo[~near_inner]

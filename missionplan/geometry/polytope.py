@@ -367,8 +367,11 @@ def _triangle_tree(poly: Polytope):
     return got
 
 
-def _ball_pairs(levels, n_tri: int, centres: np.ndarray, radius: np.ndarray, owner: np.ndarray) -> np.ndarray:
-    """Unique ``owner * n_tri + triangle`` keys of the triangles that may come within ``radius`` of a centre.
+def _ball_pairs(levels, n_tri: int, centres: np.ndarray, radius: np.ndarray, owner: np.ndarray,
+                unique: bool = True) -> np.ndarray:
+    """``owner * n_tri + triangle`` keys of the triangles that may come within ``radius`` of a centre.
+
+    Unique unless ``unique`` is False (one centre per owner never repeats a key).
 
     A triangle is within ``radius`` of a point only if its centroid is
     within ``radius`` plus its own radius: each level is searched with its
@@ -380,7 +383,8 @@ def _ball_pairs(levels, n_tri: int, centres: np.ndarray, radius: np.ndarray, own
         counts = np.fromiter(map(len, hits), np.int64, len(hits))
         local = np.fromiter(itertools.chain.from_iterable(hits), np.int64, int(counts.sum()))
         keys.append(np.repeat(owner, counts) * n_tri + idx[local])
-    return np.unique(np.concatenate(keys))
+    keys = np.concatenate(keys)
+    return np.unique(keys) if unique else keys
 
 
 def _pair_min(keys: np.ndarray, n: int, n_tri: int, measure) -> np.ndarray:
@@ -403,7 +407,7 @@ def near_point_distance(x, poly: Polytope, upper) -> np.ndarray:
     x = np.atleast_2d(np.asarray(x, float))
     tri, levels = _triangle_tree(poly)
     r = np.broadcast_to(np.asarray(upper, float), (len(x),))
-    keys = _ball_pairs(levels, len(tri), x, r, np.arange(len(x)))
+    keys = _ball_pairs(levels, len(tri), x, r, np.arange(len(x)), unique=False)
     out = _pair_min(keys, len(x), len(tri), lambda q, t: point_triangle_distance(x[q], tri[t]))
     out[poly.contains(x)] = 0.0
     return out
@@ -414,8 +418,8 @@ def near_segment_distance(P, Q, poly: Polytope, upper) -> np.ndarray:
 
     The segment is covered by balls around sample points at most
     ``max(upper, 0.25 m)`` apart; only triangles that may come within
-    ``upper`` plus half that spacing of a sample are measured.
-    A segment meeting the polytope (clipping on every face) is at 0.
+    ``upper`` plus half that spacing of a sample are measured. A segment
+    meeting the polytope is at 0.
     """
     P = np.atleast_2d(np.asarray(P, float))
     Q = np.atleast_2d(np.asarray(Q, float))
@@ -430,7 +434,10 @@ def near_segment_distance(P, Q, poly: Polytope, upper) -> np.ndarray:
     r = (u + 0.5 * L / np.maximum(k - 1, 1))[owner]
     keys = _ball_pairs(levels, len(tri), pts, r, owner)
     out = _pair_min(keys, len(P), len(tri), lambda q, t: segment_triangle_distance(P[q], Q[q], tri[t]))
-    out[clip_blocks(P, Q, poly.A, poly.b)] = 0.0
+    # A segment crossing the surface crosses a measured triangle (0 above); one that does not lies
+    # wholly inside or wholly outside, as its first end does.
+    rest = np.flatnonzero(out > 0)
+    out[rest[poly.contains(P[rest])]] = 0.0
     return out
 
 #: Surface triangles above which a polytope is first decided by its :func:`shells`.
