@@ -2,19 +2,24 @@
 
 The LP of :mod:`missionplan.planning.subtour` (degree 2 at every node, every
 cut crossed twice, ``0 <= x_e <= 1``) is solved here on pairs from a k-d
-tree (each point's :data:`NEIGHBOURS` nearest, plus the given tour's edges,
+tree (each point's :data:`NEIGHBOURS` nearest, its :data:`FAR` nearest
+outside its cluster of nearest neighbours, and the given tour's edges,
 which keep every LP feasible), never on a dense matrix. Cuts are added in
 layers (:class:`missionplan.planning.layers.Layers`): the connected
 components of the LP's support while there is more than one. On clustered
 scenes these are exactly the "moats" of the Held-Karp dual: the LP's cut
 value ``y_S`` on a cluster's component is the width of a band around it
 that every tour crosses twice, and later components (groups of clusters)
-nest. Pairs outside the candidate set whose reduced value ``r_e`` is
-positive are added and the LP re-solved from its basis, until none is left
-or :data:`MAX_ROUNDS` solves.
+nest. Once the support is connected, every round also adds the exact
+minimum cuts found inside stretches of :data:`REGION` points of the tour
+(the rest shrunk to one node) and the pairs outside the candidate set whose
+reduced value ``r_e`` is positive, and re-solves from the basis, until
+nothing is added or the round budget is spent (:data:`MAX_ROUNDS`, at most
+:data:`WORK` point-rounds, at least :data:`MIN_ROUNDS`; no clock, so the
+value is the same on every run).
 
-Whatever the LP missed (cuts it did not find, pairs it never saw, a round
-limit), the reported value is the weak-duality certificate of its last
+Whatever the LP missed (cuts it did not find, pairs it never saw, the round
+budget), the reported value is the best weak-duality certificate of its
 duals over **all** pairs (:func:`missionplan.planning.layers.sparse_certificate`),
 so it is a proven lower bound on every closed tour.
 """
@@ -34,14 +39,15 @@ __all__ = ["sparse_subtour_bound", "NEIGHBOURS", "MAX_ROUNDS"]
 
 #: Nearest neighbours per point in the first candidate set.
 NEIGHBOURS = 8
-#: Nearest points searched for each point's :data:`FAR` nearest outside its cluster.
+#: Nearest points searched for each point's :data:`FAR` nearest outside its cluster ...
 FAR_SEARCH = 40
+#: ... (pairs between clusters: without them pricing adds thousands of pairs and the LP re-converges).
 FAR = 4
-#: Most LP solves (3,600 pylon points converge in 26) ...
+#: Most LP solves (3,600 pylon points converge in about 26, 14,400 in 37) ...
 MAX_ROUNDS = 60
-#: ... but at most about this many point-solves in all (14,400 points: 31 solves) ...
-WORK = 450_000
-#: ... and at least this many.
+#: ... but at most about this many point-solves in all (14,400 points: 20 solves, 0.9907 of the LKH tour) ...
+WORK = 300_000
+#: ... and at least this many (57,600 points: 0.9916 after 16, 0.9939 converged after 38).
 MIN_ROUNDS = 16
 #: Points per stretch of the tour in which violated cuts are searched exactly.
 REGION = 200
@@ -68,19 +74,17 @@ def sparse_subtour_bound(pts, tour) -> tuple[float, int]:
         rounds += 1
         u, y = lp.solve()
         k, label = _components(n, lp.edges, lp.x)
-        if k > 1:
-            layers = [label]
-        else:
-            layers = _disjoint_layers(n, _region_cuts(lp.edges, lp.x, position, (rounds % 2) * (REGION // 2)))
-        for lab in layers:
-            lp.add_layer(lab, int(lab.max()) + 1)
-        if layers and rounds < limit:
+        if k > 1 and rounds < limit:  # first join the pieces: their moats
+            lp.add_layer(label, k)
             continue
         i, j, r = positive_pairs(pts, u, lp.layers, y, tree)
         best = max(best, float(2.0 * u.sum() + 2.0 * np.maximum(y, 0.0).sum() - r.sum()))
+        layers = [] if k > 1 else _disjoint_layers(n, _region_cuts(lp.edges, lp.x, position, (rounds % 2) * (REGION // 2)))
         new = _fresh(n, lp, i, j, r)
-        if not len(new):
+        if not layers and not len(new):
             break
+        for lab in layers:
+            lp.add_layer(lab, int(lab.max()) + 1)
         lp.add_edges(new)
     return best, rounds
 
