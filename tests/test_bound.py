@@ -162,19 +162,6 @@ def test_the_sparse_lp_on_many_points(flat):
     assert b.value >= dense - 1e-3 * L, (b.value, dense)
 
 
-def test_a_pylon_grid_bound_is_tight():
-    """8 x 5 pylons (1,200 points): the bound the old ascent left 3 % below the tour is now within 1 %."""
-    from missionplan import examples
-    from missionplan.scene import parse_scene
-
-    sc = parse_scene(examples.pylon_grid(8, 5))
-    p = np.vstack([sc.depot[None], sc.points])
-    t = lkh_euclidean(p)
-    L = _length(p, t)
-    b = held_karp_bound(p, L, t)
-    assert 0.99 * L <= b.value <= L, (b, L)
-
-
 def test_a_failed_sparse_lp_falls_back_to_the_ascent(monkeypatch):
     import missionplan.planning.sparse_subtour as sparse
 
@@ -202,3 +189,19 @@ def test_the_compiled_phase_cuts_are_the_numpy_ones():
             ours = phase_cuts(W)
             ref = _phase_cuts(W)
             assert len(ours) == len(ref) and all((a == b).all() for a, b in zip(ours, ref))
+
+
+@pytest.mark.parametrize("layout", ["grid", "line"])
+def test_clustered_scenes_get_a_tight_bound(layout):
+    """8 x 5 pylons (1,200 points; the old ascent: about 0.95 of the tour) and 24 pylons in a line (721 points,
+    whose violated cuts are halves of the line, found on the whole shrunk support; stretch cuts alone left 48
+    pylons at 0.958): both within 1 % of the LKH tour."""
+    from missionplan import examples
+    from missionplan.scene import parse_scene
+
+    sc = parse_scene(examples.pylon_grid(8, 5) if layout == "grid" else examples.bridge(24, 30))
+    p = np.vstack([sc.depot[None], sc.points])
+    t = lkh_euclidean(p)
+    L = _length(p, t)
+    b = held_karp_bound(p, L, t)
+    assert 0.99 * L <= b.value <= L, (b, L)

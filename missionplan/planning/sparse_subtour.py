@@ -51,6 +51,8 @@ WORK = 300_000
 MIN_ROUNDS = 16
 #: Points per stretch of the tour in which violated cuts are searched exactly.
 REGION = 200
+#: Most nodes of the whole contracted support searched for cuts when the stretches find none.
+WHOLE_LIMIT = 1500
 #: Most pairs priced in per round, per point.
 PRICE_PER_POINT = 2
 _EPS = 1e-7
@@ -79,7 +81,7 @@ def sparse_subtour_bound(pts, tour) -> tuple[float, int]:
             continue
         i, j, r = positive_pairs(pts, u, lp.layers, y, tree)
         best = max(best, float(2.0 * u.sum() + 2.0 * np.maximum(y, 0.0).sum() - r.sum()))
-        layers = [] if k > 1 else _disjoint_layers(n, _region_cuts(lp.edges, lp.x, position, (rounds % 2) * (REGION // 2)))
+        layers = [] if k > 1 else _disjoint_layers(n, _cuts(lp.edges, lp.x, position, rounds))
         new = _fresh(n, lp, i, j, r)
         if not layers and not len(new):
             break
@@ -118,6 +120,36 @@ def _components(n, edges, x):
     on = x > _EPS
     g = csr_matrix((x[on], (edges[on, 0], edges[on, 1])), shape=(n, n))
     return connected_components(g, directed=False)
+
+
+def _cuts(edges, x, position, rounds) -> list:
+    """Violated cuts of a connected support: in stretches of the tour, else over the whole shrunk support."""
+    sets = _region_cuts(edges, x, position, (rounds % 2) * (REGION // 2))
+    return sets if sets else _whole_cuts(edges, x, len(position))
+
+
+def _whole_cuts(edges, x, n) -> list:
+    """Stoer-Wagner phase cuts lighter than 2 of the whole support with its whole edges contracted, when that
+    leaves at most :data:`WHOLE_LIMIT` nodes (a line of pylons: a half of it is no stretch's set); each as its
+    smaller side."""
+    from ._hk_kernel import phase_cuts  # numba code: compiled on first use, cached (large scenes only)
+
+    on = x > _EPS
+    e, w = edges[on], x[on]
+    group, k = _contract(n, e[:, 0], e[:, 1], w)
+    if k > WHOLE_LIMIT:
+        return []
+    W = np.zeros((k, k))
+    np.add.at(W, (group[e[:, 0]], group[e[:, 1]]), w)
+    np.add.at(W, (group[e[:, 1]], group[e[:, 0]]), w)
+    np.fill_diagonal(W, 0.0)
+    out = []
+    for side in phase_cuts(W):
+        S = side[group]
+        S = S if 2 * S.sum() <= n else ~S
+        if 0 < S.sum() < n:
+            out.append(np.flatnonzero(S))
+    return out
 
 
 def _region_cuts(edges, x, position, shift) -> list:
