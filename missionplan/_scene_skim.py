@@ -6,9 +6,11 @@ CPU; the lines themselves can be counted by one regular expression over the
 bytes in a few hundredths. :func:`entries` does only that, and only where
 the count is certain: from the line where the YAML parser found the list's
 first ``-``, each line must be exactly ``<indent>- [n, n, ...]`` with
-plain numbers-like scalars (digits, sign, dot, exponent, underscore), so it
-is one complete entry and the next such line at the same indentation is the
-next entry of the same block list. A comment, a blank line, a tab, a quote,
+plain numbers-like scalars (digits, sign, dot, exponent, underscore), or
+exactly ``<indent>- {position: [n, ...], name: word, yaw: n}`` (name and
+yaw optional, in that order, so no key repeats), so it is one complete
+entry and the next such line at the same indentation is the next entry of
+the same block list. A comment, a blank line, a tab, a quote,
 a nested collection or any other byte ends the run, and the loader then
 reads on as usual. The file before the list must be ASCII (libyaml's marks
 count characters, the scan counts bytes).
@@ -32,19 +34,30 @@ _NON_ASCII = re.compile(rb"[\x80-\xff]")
 _CHUNK = 1000
 
 
+#: A plain scalar that is one word: a letter or underscore first, never an indicator, a number or a key.
+_WORD = rb"[A-Za-z_][A-Za-z0-9_.-]*"
+_POINTS = rb"\[ *%s(?: *, *%s)* *\]" % (_NUMBER, _NUMBER)
+#: The entry forms counted: a point ``[n, n, ...]``, or a point mapping with its keys in this order, each
+#: at most once: ``{position: [n, ...], name: word, yaw: n}`` (name and yaw optional).
+_ENTRY = {
+    "list": _POINTS,
+    "mapping": rb"\{ *position: +%s(?: *, *name: +%s)?(?: *, *yaw: +%s)? *\}" % (_POINTS, _WORD, _NUMBER),
+}
+
+
 @lru_cache(maxsize=16)
-def _lines(indent: int, count: int) -> re.Pattern:
-    """``count`` consecutive entry lines ``<indent spaces>- [n, n, ...]``."""
-    line = rb" {%d}- \[ *%s(?: *, *%s)* *\] *\r?\n" % (indent, _NUMBER, _NUMBER)
+def _lines(indent: int, count: int, form: str = "list") -> re.Pattern:
+    """``count`` consecutive entry lines ``<indent spaces>- <entry>`` of one :data:`_ENTRY` form."""
+    line = rb" {%d}- %s *\r?\n" % (indent, _ENTRY[form])
     return re.compile(rb"(?:%s){%d}" % (line, count))
 
 
-def _run_end(mm, start: int, indent: int, count: int) -> int | None:
+def _run_end(mm, start: int, indent: int, count: int, form: str) -> int | None:
     """The end of ``count`` entry lines from ``start``, or None if the run is shorter."""
     pos = start
     while count:
         size = min(count, _CHUNK)
-        run = _lines(indent, size).match(mm, pos)
+        run = _lines(indent, size, form).match(mm, pos)
         if run is None:
             return None
         pos, count = run.end(), count - size
@@ -67,12 +80,14 @@ class Skimmer:
             self._map.close()
         self._file.close()
 
-    def entries(self, mark, limit: int) -> int | None:
-        """The number of commas in the first ``limit`` entries of the block list whose first ``-`` is at
-        ``mark``, when the file certainly holds more than ``limit`` such entry lines there; else None.
+    def entries(self, mark, limit: int, form: str = "list") -> int | None:
+        """The values (nodes) the composer counts in the first ``limit`` entries of the block list whose
+        first ``-`` is at ``mark``, when the file certainly holds more than ``limit`` entry lines of
+        ``form`` there; else None.
 
-        Entries, commas + entries scalars: the caller knows how many values
-        the composer would have counted before it refused.
+        A point is its list and its numbers (commas + 2 per entry); a point
+        mapping is itself, each key with its value, and the point's numbers
+        (commas + colons + 3 per entry).
         """
         mm = self._map
         start = mark.index - mark.column  # the line's start, in characters
@@ -87,7 +102,10 @@ class Skimmer:
             return None
         if start and mm[start - 1:start] != b"\n":
             return None
-        end = _run_end(mm, start, mark.column, limit)
-        if end is None or _lines(mark.column, 1).match(mm, end) is None:
+        end = _run_end(mm, start, mark.column, limit, form)
+        if end is None or _lines(mark.column, 1, form).match(mm, end) is None:
             return None
-        return mm[start:end].count(b",")
+        run = mm[start:end]
+        if form == "list":
+            return 2 * limit + run.count(b",")
+        return 3 * limit + run.count(b",") + run.count(b":")

@@ -26,7 +26,7 @@ import yaml
 from yaml.composer import Composer
 from yaml.constructor import SafeConstructor
 from yaml.error import Mark
-from yaml.events import AliasEvent, MappingEndEvent, ScalarEvent, SequenceEndEvent, SequenceStartEvent
+from yaml.events import AliasEvent, MappingEndEvent, MappingStartEvent, ScalarEvent, SequenceEndEvent, SequenceStartEvent
 from yaml.nodes import CollectionNode, MappingNode, Node, ScalarNode, SequenceNode
 from yaml.resolver import Resolver
 
@@ -271,11 +271,12 @@ class _Bounded:
         :data:`MAX_DEPTH`.
         """
         first = self.peek_event()
-        if (type(first) is not SequenceStartEvent or first.anchor is not None or first.tag not in _NONSPECIFIC
-                or self._depth + 2 > MAX_DEPTH):
+        form = {SequenceStartEvent: "list", MappingStartEvent: "mapping"}.get(type(first))
+        if (form is None or first.anchor is not None or first.tag not in _NONSPECIFIC
+                or self._depth + (2 if form == "list" else 3) > MAX_DEPTH):
             return
-        commas = self._skimmer.entries(start.start_mark, MAX_SEQUENCE)
-        if commas is None or self._nodes + 2 * MAX_SEQUENCE + commas > MAX_NODES:
+        nodes = self._skimmer.entries(start.start_mark, MAX_SEQUENCE, form)
+        if nodes is None or self._nodes + nodes > MAX_NODES:
             return
         m = start.start_mark
         self._refuse(f"a list of more than {MAX_SEQUENCE} entries",

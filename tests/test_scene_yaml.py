@@ -101,6 +101,54 @@ def test_byte_count_and_composer_refuse_alike(tmp_path, small_limit, case):
     assert _refusal(p, skim=True) == _refusal(p, skim=False)
 
 
+_MAPPING = "  - {position: [12.5, -3.25, 4e1], name: p}\n"
+
+
+@pytest.mark.parametrize("case", [
+    dict(row=_MAPPING),  # counted in the bytes
+    dict(row="  - {position: [1, 2, 3]}\n"),
+    dict(row="  - {position: [1, 2, 3], name: p_1.a-b, yaw: -90}\n"),
+    dict(row="  - {position: [1,2,3],name: p}   \n"),
+    dict(row="  - {position: [1, 2, 3], yaw: 90}\n"),
+    dict(row=_MAPPING, newline="\r\n"),
+    dict(row=_MAPPING, at=500, insert="  - {name: p, position: [1, 2, 3]}\n"),  # another key order: the composer
+    dict(row=_MAPPING, at=500, insert="  - {position: [1, 2, 3], position: [1, 2, 3]}\n"),  # a repeated key
+    dict(row=_MAPPING, at=500, insert='  - {position: [1, 2, 3], name: "p"}\n'),
+    dict(row=_MAPPING, at=500, insert="  - {position: [1, 2, 3], name: 7}\n"),
+    dict(row=_MAPPING, at=500, insert="  - {position: [1, 2, 3], name: p\n"),  # malformed
+    dict(row=_MAPPING, at=500, insert="  - [1, 2, 3]\n"),  # the other form in the run
+    dict(row=_MAPPING, at=0, insert="  - &a {position: [1, 2, 3]}\n"),
+    dict(row=_MAPPING, at=500, insert="  - {position: [1, 2, 3], name: p} # a comment\n"),
+    dict(row="  - {position: [1, 2, 3], name: NO}\n"),
+    dict(row="  - {position:[1, 2, 3]}\n"),  # no space after the colon: not counted
+])
+def test_point_mappings_counted_in_the_bytes_refuse_like_the_composer(tmp_path, small_limit, case):
+    """Points written as mappings (D8's other shape): the byte count and the composer give the same message."""
+    p = _points(tmp_path, 2 * LIMIT, **case)
+    assert _refusal(p, skim=True) == _refusal(p, skim=False)
+
+
+def test_point_mappings_are_counted_without_composing(tmp_path, small_limit, monkeypatch):
+    p = _points(tmp_path, 25 * LIMIT, row=_MAPPING)
+    want = f"{p}: line {LIMIT + 4}, column 5: inspection_points: a list of more than {LIMIT} entries"
+    composed = []
+    mapping = _scene_yaml._Bounded._mapping
+
+    def counting(self):
+        composed.append(1)
+        return mapping(self)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(_scene_yaml._Bounded, "_mapping", counting)
+        assert _refusal(p, skim=True) == want
+        assert len(composed) == 1  # the scene's own top-level mapping only
+    # the value limit reached first is left to the composer, which gives its own message
+    monkeypatch.setattr(_scene_yaml, "MAX_NODES", 8 * LIMIT)
+    assert "more than 8000 values" in _refusal(p, skim=True) == _refusal(p, skim=False)
+    monkeypatch.setattr(_scene_yaml, "MAX_NODES", 8 * LIMIT + 20)
+    assert _refusal(p, skim=True) == want == _refusal(p, skim=False)
+
+
 def test_exactly_at_the_limit_is_read(tmp_path, small_limit):
     data = _scene_parse.read_yaml(_points(tmp_path, LIMIT))
     assert len(data["inspection_points"]) == LIMIT
