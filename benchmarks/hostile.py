@@ -2,9 +2,8 @@
 
 Runs the command line on each reproducer of ``tests/data/hostile/`` (and on
 generated files: a 50 MB scene of 2.5 million points, the same with a
-comment every 1,000 points (read by the composer, not counted in the
-bytes), 50 MB of points written as mappings, a .plan nested 100,000 levels
-deep) in a fresh process under ``/usr/bin/time``, and
+comment every 1,000 points, 50 MB of points written as mappings, a .plan
+nested 100,000 levels deep) in a fresh process under ``/usr/bin/time``, and
 reports the exit status, wall and CPU seconds, peak resident memory and
 the first line of stderr. The target: every refusal exit 2 within 2 s and
 200 MB (on an idle machine; the interpreter and imports alone take about
@@ -42,7 +41,7 @@ def _big(path: Path, row: str, every: int = 0) -> Path:
 
 def _cases(tmp: Path) -> list[tuple[str, list[str]]]:
     big = _big(tmp / "D8_50MB.yaml", "  - [12.345678, 23.456789, 4.5678]\n")
-    # The same with a comment every 1,000 points: not counted in the bytes, read by the composer.
+    # The same with a comment every 1,000 points (the byte count skips comment lines, as the parser does).
     commented = _big(tmp / "D8_commented.yaml", "  - [12.345678, 23.456789, 4.5678]\n", every=1000)
     mappings = _big(tmp / "D8_mappings.yaml", "  - {position: [12.345678, 23.456789, 4.5678], name: p}\n")
     deep = tmp / "D4_deep.plan"
@@ -53,7 +52,7 @@ def _cases(tmp: Path) -> list[tuple[str, list[str]]]:
         "D6_far_coordinates_1e12.yaml", "D12_hold_time_1e308.yaml", "D15_octal_0300.yaml",
         "D2_no_ground_point_below_start.yaml")]
     build.append(("build D8 (50 MB, 2.5 M points)", ["build", str(big), "-o", out]))
-    build.append(("build D8 commented (composed)", ["build", str(commented), "-o", out]))
+    build.append(("build D8 commented", ["build", str(commented), "-o", out]))
     build.append(("build D8 as 0.9 M mappings", ["build", str(mappings), "-o", out]))
     check = [(f"check {n}", ["check", str(H / n), "--scene", str(H / "base.yaml")]) for n in (
         "D3_bigint_param.plan", "D8_lat1000.plan", "D10_nan_home.plan", "D11_nan_altitude.plan",

@@ -10,9 +10,10 @@ plain numbers-like scalars (digits, sign, dot, exponent, underscore), or
 exactly ``<indent>- {position: [n, ...], name: word, yaw: n}`` (name and
 yaw optional, in that order, so no key repeats), so it is one complete
 entry and the next such line at the same indentation is the next entry of
-the same block list. A comment, a blank line, a tab, a quote,
-a nested collection or any other byte ends the run, and the loader then
-reads on as usual. The file before the list must be ASCII (libyaml's marks
+the same block list. Blank lines and comment lines (printable ASCII) may
+come between entries: the parser skips them. A tab, a quote, a comment
+after an entry, a nested collection or any other byte ends the run, and
+the loader then reads on as usual. The file before the list must be ASCII (libyaml's marks
 count characters, the scan counts bytes).
 """
 
@@ -45,10 +46,15 @@ _ENTRY = {
 }
 
 
+#: A line the YAML parser skips inside a block list: blank, or a comment of printable ASCII (any indentation).
+_QUIET = rb"(?: *(?:#[ -~]*)?\r?\n)"
+_QUIET_LINE = re.compile(rb"^%s" % _QUIET, re.M)
+
+
 @lru_cache(maxsize=16)
 def _lines(indent: int, count: int, form: str = "list") -> re.Pattern:
-    """``count`` consecutive entry lines ``<indent spaces>- <entry>`` of one :data:`_ENTRY` form."""
-    line = rb" {%d}- %s *\r?\n" % (indent, _ENTRY[form])
+    """``count`` entry lines ``<indent spaces>- <entry>`` of one :data:`_ENTRY` form, each after any quiet lines."""
+    line = rb"%s* {%d}- %s *\r?\n" % (_QUIET, indent, _ENTRY[form])
     return re.compile(rb"(?:%s){%d}" % (line, count))
 
 
@@ -80,14 +86,16 @@ class Skimmer:
             self._map.close()
         self._file.close()
 
-    def entries(self, mark, limit: int, form: str = "list") -> int | None:
-        """The values (nodes) the composer counts in the first ``limit`` entries of the block list whose
-        first ``-`` is at ``mark``, when the file certainly holds more than ``limit`` entry lines of
-        ``form`` there; else None.
+    def entries(self, mark, limit: int, form: str = "list") -> tuple[int, int] | None:
+        """``(values, lines)`` for the block list whose first ``-`` is at ``mark``, when the file certainly
+        holds more than ``limit`` entry lines of ``form`` there (blank and comment lines between them
+        allowed); else None.
 
-        A point is its list and its numbers (commas + 2 per entry); a point
-        mapping is itself, each key with its value, and the point's numbers
-        (commas + colons + 3 per entry).
+        ``values`` are the nodes the composer counts in the first ``limit``
+        entries: a point is its list and its numbers (commas + 2 per
+        entry); a point mapping is itself, each key with its value, and the
+        point's numbers (commas + colons + 3 per entry). ``lines`` is how
+        many lines below ``mark`` entry ``limit`` (0-based) starts.
         """
         mm = self._map
         start = mark.index - mark.column  # the line's start, in characters
@@ -103,9 +111,13 @@ class Skimmer:
         if start and mm[start - 1:start] != b"\n":
             return None
         end = _run_end(mm, start, mark.column, limit, form)
-        if end is None or _lines(mark.column, 1, form).match(mm, end) is None:
+        following = None if end is None else _lines(mark.column, 1, form).match(mm, end)
+        if following is None:
             return None
         run = mm[start:end]
+        quiet = b"".join(_QUIET_LINE.findall(run))  # their commas and colons are no values
+        commas = run.count(b",") - quiet.count(b",")
+        lines = run.count(b"\n") + mm[end:following.end()].count(b"\n") - 1
         if form == "list":
-            return 2 * limit + run.count(b",")
-        return 3 * limit + run.count(b",") + run.count(b":")
+            return 2 * limit + commas, lines
+        return 3 * limit + commas + run.count(b":") - quiet.count(b":"), lines

@@ -275,12 +275,12 @@ class _Bounded:
         if (form is None or first.anchor is not None or first.tag not in _NONSPECIFIC
                 or self._depth + (2 if form == "list" else 3) > MAX_DEPTH):
             return
-        nodes = self._skimmer.entries(start.start_mark, MAX_SEQUENCE, form)
-        if nodes is None or self._nodes + nodes > MAX_NODES:
+        counted = self._skimmer.entries(start.start_mark, MAX_SEQUENCE, form)
+        if counted is None or self._nodes + counted[0] > MAX_NODES:
             return
         m = start.start_mark
         self._refuse(f"a list of more than {MAX_SEQUENCE} entries",
-                     Mark(m.name, -1, m.line + MAX_SEQUENCE, m.column + 2, None, None))
+                     Mark(m.name, -1, m.line + counted[1], m.column + 2, None, None))
 
     def close(self) -> None:
         if self._skimmer is not None:

@@ -128,6 +128,37 @@ def test_point_mappings_counted_in_the_bytes_refuse_like_the_composer(tmp_path, 
     assert _refusal(p, skim=True) == _refusal(p, skim=False)
 
 
+@pytest.mark.parametrize("case", [
+    dict(at=999, insert="  # just before the entry the limit refuses\n"),
+    dict(at=1000, insert="  # at the entry the limit refuses\n"),
+    dict(at=1001, insert="# after it, at column 0\n"),
+    dict(at=500, insert="# a, comment: with, commas: and colons\n"),
+    dict(at=500, insert="\n\n   \n"),
+    dict(at=500, insert="  # a comment\n", newline="\r\n"),
+    dict(at=500, insert="  #\ttab\n"),  # a tab: read by the composer
+    dict(at=500, insert="  # \u00e9t\u00e9\n"),  # not ASCII: read by the composer
+    dict(at=500, insert="  - [1, 2, 3] # after an entry\n"),
+    dict(row=_MAPPING, at=500, insert="# x: 1, y: 2\n"),
+])
+def test_quiet_lines_between_entries_count_like_the_composer(tmp_path, small_limit, case):
+    p = _points(tmp_path, 2 * LIMIT, **case)
+    assert _refusal(p, skim=True) == _refusal(p, skim=False)
+
+
+def test_a_comment_every_hundred_points_is_counted_without_composing(tmp_path, small_limit, monkeypatch):
+    # 3 header lines, then blocks of a comment line and 100 points: entry LIMIT is block 10's first point
+    rows = "".join(f"# block {k}: next, points\n" + "  - [1.5, 2.5, 3.5]\n" * 100 for k in range(25))
+    p = tmp_path / "c.yaml"
+    p.write_text("missionplan: 1\nstart: [0, 0, 0]\ninspection_points:\n" + rows)
+    want = f"{p}: line {3 + LIMIT + LIMIT // 100 + 2}, column 5: inspection_points: a list of more than {LIMIT} entries"
+    read = []
+    flat = _scene_yaml._Bounded._flat
+    monkeypatch.setattr(_scene_yaml._Bounded, "_flat", lambda self, event: read.append(1) or flat(self, event))
+    assert _refusal(p, skim=True) == want
+    assert not read
+    assert _refusal(p, skim=False) == want
+
+
 def test_point_mappings_are_counted_without_composing(tmp_path, small_limit, monkeypatch):
     p = _points(tmp_path, 25 * LIMIT, row=_MAPPING)
     want = f"{p}: line {LIMIT + 4}, column 5: inspection_points: a list of more than {LIMIT} entries"
