@@ -118,3 +118,26 @@ def test_blocks_do_not_change_results(ball, monkeypatch):
     np.testing.assert_array_equal(c0, c1)
     np.testing.assert_array_equal(s0, P.segment_distance(x, y, ball))
     np.testing.assert_array_equal(n0, P.near_segment_distance(x, y, ball, 0.8))
+
+
+_LIMITED_CLI = ("import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (1 << 31, 1 << 31)); "
+                "from missionplan.cli import main; sys.argv[0] = 'missionplan'; main()")
+
+
+def test_the_d7_reproducer_plans_within_2_gib_of_address_space(tmp_path):
+    """D7's 1,000-vertex hull (../shared/repro) under a 2 GiB address-space cap: it took 2.1 GB resident before.
+
+    The written mission passes the independent check (python-fcl).
+    """
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    scene = Path(__file__).parent / "data" / "hostile" / "D7_1000_vertices.yaml"
+    out = tmp_path / "d7.plan"
+    run = subprocess.run([sys.executable, "-c", _LIMITED_CLI, "build", str(scene), "-o", str(out), "--quiet"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    check = subprocess.run([sys.executable, "-m", "missionplan", "check", str(out), "--scene", str(scene)],
+                           capture_output=True, text=True, timeout=600)
+    assert check.returncode == 0 and "all checks pass" in check.stdout, check.stdout[-2000:]
