@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from missionplan.geometry import kernels as K
 from missionplan.geometry import obstacles as O
 from missionplan.geometry import polytope as P
 from missionplan.verify.legs import fcl_leg_distances
@@ -112,7 +113,8 @@ def test_blocks_do_not_change_results(ball, monkeypatch):
     c0, d0 = P.closest_points(x, ball)
     s0 = P.segment_distance(x, y, ball)
     n0 = P.near_segment_distance(x, y, ball, 0.8)
-    monkeypatch.setattr(P, "PAIR_BUDGET", 5000)
+    monkeypatch.setattr(K, "PAIR_BUDGET", 5000)
+    assert K.step_for(len(ball.edges)) < len(x)  # the queries really are cut into blocks
     c1, d1 = P.closest_points(x, ball)
     np.testing.assert_array_equal(d0, d1)
     np.testing.assert_array_equal(c0, c1)

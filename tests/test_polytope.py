@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from missionplan.geometry import kernels as K
 from missionplan.geometry import obstacles as O
 from missionplan.geometry import polytope as P
 from missionplan.verify.legs import fcl_leg_distances
@@ -112,7 +113,7 @@ def test_from_halfspaces_refuses_unbounded_or_empty(A, b):
 
 
 def test_clearance_ok_functions_match_exact_distances(hull, monkeypatch):
-    monkeypatch.setattr(P, "PAIR_BUDGET", 997)  # many small blocks: the block seams must not matter
+    monkeypatch.setattr(K, "PAIR_BUDGET", 997)  # many small blocks: the block seams must not matter
     rng = np.random.default_rng(5)
     polys = [hull, P.box([5, 5, 0], [7, 6, 4]), P.box([-5, 3, 1], [-4, 4, 2])]
     obs = O.ObstacleSet.of(polys)

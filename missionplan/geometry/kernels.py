@@ -3,7 +3,8 @@
 Pure numpy, broadcast over leading axes, no state: the closest point on a
 segment, the distance between two segments, the parametric clipping of
 segments against an intersection of half-spaces, and the exact distances of
-points and segments to triangles. Metres, local ENU.
+points and segments to triangles; and :func:`in_blocks`, which keeps any of
+them within :data:`PAIR_BUDGET` pairs in memory. Metres, local ENU.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["point_segment", "segment_segment_distance", "clip_hits", "point_triangle_distance",
-           "segment_triangle_distance", "TOL"]
+           "segment_triangle_distance", "TOL", "PAIR_BUDGET", "step_for", "in_blocks"]
 
 #: Degeneracy tolerance of the kernels (squared lengths, determinants).
 TOL = 1e-9
@@ -116,3 +117,27 @@ def segment_triangle_distance(p: np.ndarray, q: np.ndarray, tri: np.ndarray) -> 
     for e0, e1 in ((a, b), (b, c), (c, a)):
         d = np.minimum(d, segment_segment_distance(p, q, e0, e1))
     return np.where(_crosses(p, q, tri), 0.0, d)
+
+
+#: Pairwise evaluations (queries x features) held in memory at once by the exact queries.
+PAIR_BUDGET = 1 << 20
+
+
+def step_for(features: int) -> int:
+    """Queries per block so that a block holds about :data:`PAIR_BUDGET` pairs."""
+    return max(1, PAIR_BUDGET // max(features, 1))
+
+
+def in_blocks(fn, features: int, *queries):
+    """``fn(*queries)`` run on blocks of about :data:`PAIR_BUDGET` pairs (``features`` per query), joined.
+
+    ``queries`` are arrays of one length, cut alike; ``fn`` returns an
+    array or a tuple of arrays, joined along the first axis.
+    """
+    n, step = len(queries[0]), step_for(features)
+    if n <= step:
+        return fn(*queries)
+    parts = [fn(*(q[i : i + step] for q in queries)) for i in range(0, n, step)]
+    if isinstance(parts[0], tuple):
+        return tuple(np.concatenate(p) for p in zip(*parts))
+    return np.concatenate(parts)

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .polytope import Polytope, clip_blocks, near_point_distance, near_segment_distance, point_distance
-from .polytope import segment_distance, shells, step_for
+from .polytope import in_blocks, segment_distance, shells
 
 __all__ = ["ObstacleSet", "points_clearance_ok", "segments_clearance_ok"]
 
@@ -125,10 +125,7 @@ def _overlaps(obstacles: "ObstacleSet", lo_q: np.ndarray, hi_q: np.ndarray, marg
 
 def _max_plane(x: np.ndarray, poly: Polytope) -> np.ndarray:
     """Largest signed face-plane distance of each point, in blocks (``A x - b``, max over faces)."""
-    if not len(x):
-        return np.zeros(0)
-    step = step_for(len(poly.b))
-    return np.concatenate([(x[i : i + step] @ poly.A.T - poly.b).max(axis=1) for i in range(0, len(x), step)])
+    return in_blocks(lambda q: (q @ poly.A.T - poly.b).max(axis=1), len(poly.b), x)
 
 
 def _points_clear(x: np.ndarray, poly: Polytope, clearance: float) -> np.ndarray:

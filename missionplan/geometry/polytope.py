@@ -21,14 +21,15 @@ prefilter and decide the rest with exact Euclidean distances:
 
 Polytopes with many faces also get :func:`shells`, few-faced inner and
 outer approximations that decide most clearance queries cheaply; every
-exact query works in blocks of about :data:`PAIR_BUDGET` pairs, so memory
+exact query works in blocks of about
+:data:`~missionplan.geometry.kernels.PAIR_BUDGET` pairs, so memory
 stays bounded whatever the face count. The bulk queries over many
 obstacles live in :mod:`missionplan.geometry.obstacles`.
 """
 
 from __future__ import annotations
 
-import itertools
+import functools
 import weakref
 from dataclasses import dataclass
 
@@ -36,13 +37,13 @@ import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError, cKDTree
 
-from .kernels import clip_hits, point_segment, point_triangle_distance, segment_segment_distance
-from .kernels import segment_triangle_distance
+from .kernels import PAIR_BUDGET, clip_hits, in_blocks, point_segment, segment_segment_distance, step_for
+from .nearsurface import near_point_distance, near_segment_distance
 
 __all__ = [
     "Polytope", "box", "from_vertices", "from_halfspaces", "point_distance", "closest_points", "segment_distance",
     "polytope_distance", "segment_segment_distance", "segments_meet", "shells", "polytopes_within", "PAIR_BUDGET",
-    "MANY_FACES", "step_for", "clip_blocks", "near_point_distance", "near_segment_distance"
+    "MANY_FACES", "step_for", "in_blocks", "clip_blocks", "near_point_distance", "near_segment_distance"
 ]
 
 @dataclass(frozen=True, eq=False)
@@ -96,11 +97,7 @@ class Polytope:
     def contains(self, points: np.ndarray, tol: float = 0.0) -> np.ndarray:
         """Whether each point lies inside or on the surface (within ``tol``)."""
         points = np.atleast_2d(np.asarray(points, float))
-        step = max(1, (1 << 20) // len(self.b))
-        if len(points) <= step:
-            return (points @ self.A.T - self.b).max(axis=1) <= tol
-        return np.concatenate([(points[i : i + step] @ self.A.T - self.b).max(axis=1) <= tol
-                               for i in range(0, len(points), step)])
+        return in_blocks(lambda x: (x @ self.A.T - self.b).max(axis=1) <= tol, len(self.b), points)
 
 
 def box(lower, upper) -> Polytope:
@@ -201,20 +198,7 @@ def closest_points(points, poly: Polytope) -> tuple[np.ndarray, np.ndarray]:
     if poly.is_box:
         c = np.clip(x, poly.lower, poly.upper)
         return c, np.linalg.norm(x - c, axis=1)
-    step = step_for(len(poly.edges) + len(poly.triangles))
-    if len(x) <= step:
-        return _closest_block(x, poly)
-    parts = [_closest_block(x[i : i + step], poly) for i in range(0, len(x), step)]
-    return np.vstack([c for c, _ in parts]), np.concatenate([d for _, d in parts])
-
-
-#: Pairwise evaluations (queries x features) held in memory at once by the exact queries.
-PAIR_BUDGET = 1 << 20
-
-
-def step_for(features: int) -> int:
-    """Queries per block so that a block holds about :data:`PAIR_BUDGET` pairs."""
-    return max(1, PAIR_BUDGET // max(features, 1))
+    return in_blocks(lambda q: _closest_block(q, poly), len(poly.edges) + len(poly.triangles), x)
 
 
 def _closest_block(x: np.ndarray, poly: Polytope) -> tuple[np.ndarray, np.ndarray]:
@@ -266,20 +250,14 @@ def segments_meet(P, Q, poly: Polytope) -> np.ndarray:
 
 def clip_blocks(P: np.ndarray, Q: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """:func:`~missionplan.geometry.kernels.clip_hits` in blocks of about :data:`PAIR_BUDGET` pairs."""
-    if not len(P):
-        return np.zeros(0, bool)
-    step = step_for(len(b))
-    return np.concatenate([clip_hits(P[i : i + step], Q[i : i + step], A, b) for i in range(0, len(P), step)])
+    return in_blocks(lambda p, q: clip_hits(p, q, A, b), len(b), P, Q)
 
 
 def segment_distance(P, Q, poly: Polytope) -> np.ndarray:
     """Exact distance of each segment P[i]-Q[i] to the polytope (0 if it meets it)."""
     P = np.atleast_2d(np.asarray(P, float))
     Q = np.atleast_2d(np.asarray(Q, float))
-    step = step_for(len(poly.box_edges) + len(poly.b))
-    if len(P) <= step:
-        return _segment_block(P, Q, poly)
-    return np.concatenate([_segment_block(P[i : i + step], Q[i : i + step], poly) for i in range(0, len(P), step)])
+    return in_blocks(lambda p, q: _segment_block(p, q, poly), len(poly.box_edges) + len(poly.b), P, Q)
 
 
 def _segment_block(P: np.ndarray, Q: np.ndarray, poly: Polytope) -> np.ndarray:
@@ -340,106 +318,6 @@ def _dense_polytope_distance(p1: Polytope, p2: Polytope) -> float:
     return float(d)
 
 
-_TRIANGLE_TREES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def _triangle_tree(poly: Polytope):
-    """``(triangles (t, 3, 3), levels)``, built once per polytope.
-
-    Triangles go to levels by their radius (largest centroid-to-corner
-    distance) in powers of two above the median, so that a few long
-    triangles (a planar cut face of a mesh part is often a fan of slivers)
-    do not widen the search of all the small ones. Each level is ``(k-d
-    tree of its centroids, their triangle indices, its largest radius)``.
-    """
-    got = _TRIANGLE_TREES.get(poly)
-    if got is None:
-        tri = poly.vertices[poly.triangles]
-        g = tri.mean(axis=1)
-        radius = np.linalg.norm(tri - g[:, None], axis=2).max(axis=1)
-        base = max(float(np.median(radius)), 1e-9)
-        level = np.maximum(np.ceil(np.log2(np.maximum(radius, base) / base)), 0).astype(np.int64)
-        levels = []
-        for k in np.unique(level):
-            idx = np.flatnonzero(level == k)
-            levels.append((cKDTree(g[idx]), idx, float(radius[idx].max())))
-        got = _TRIANGLE_TREES[poly] = (tri, levels)
-    return got
-
-
-def _ball_pairs(levels, n_tri: int, centres: np.ndarray, radius: np.ndarray, owner: np.ndarray,
-                unique: bool = True) -> np.ndarray:
-    """``owner * n_tri + triangle`` keys of the triangles that may come within ``radius`` of a centre.
-
-    Unique unless ``unique`` is False (one centre per owner never repeats a key).
-
-    A triangle is within ``radius`` of a point only if its centroid is
-    within ``radius`` plus its own radius: each level is searched with its
-    largest triangle radius added.
-    """
-    keys = []
-    for tree, idx, reach in levels:
-        hits = tree.query_ball_point(centres, radius + reach + 1e-9, return_sorted=False)
-        counts = np.fromiter(map(len, hits), np.int64, len(hits))
-        local = np.fromiter(itertools.chain.from_iterable(hits), np.int64, int(counts.sum()))
-        keys.append(np.repeat(owner, counts) * n_tri + idx[local])
-    keys = np.concatenate(keys)
-    return np.unique(keys) if unique else keys
-
-
-def _pair_min(keys: np.ndarray, n: int, n_tri: int, measure) -> np.ndarray:
-    """Least ``measure(query indices, triangle indices)`` per query over the pair keys, in blocks; inf without pairs."""
-    out = np.full(n, np.inf)
-    step = PAIR_BUDGET // 8
-    for k in range(0, len(keys), step):
-        q, t = np.divmod(keys[k : k + step], n_tri)
-        np.minimum.at(out, q, measure(q, t))
-    return out
-
-
-def near_point_distance(x, poly: Polytope, upper) -> np.ndarray:
-    """Exact distance of each point to ``poly`` where it is at most ``upper``; above that, some value above it.
-
-    Only the triangles whose centroid lies within ``upper`` plus their
-    radius of the point are measured (a nearer surface point lies in one of
-    them), so the work follows the surface near the point, not the face count.
-    """
-    x = np.atleast_2d(np.asarray(x, float))
-    tri, levels = _triangle_tree(poly)
-    r = np.broadcast_to(np.asarray(upper, float), (len(x),))
-    keys = _ball_pairs(levels, len(tri), x, r, np.arange(len(x)), unique=False)
-    out = _pair_min(keys, len(x), len(tri), lambda q, t: point_triangle_distance(x[q], tri[t]))
-    out[poly.contains(x)] = 0.0
-    return out
-
-
-def near_segment_distance(P, Q, poly: Polytope, upper) -> np.ndarray:
-    """Exact distance of each segment to ``poly`` where it is at most ``upper``; above that, some value above it.
-
-    The segment is covered by balls around sample points at most
-    ``max(upper, 0.25 m)`` apart; only triangles that may come within
-    ``upper`` plus half that spacing of a sample are measured. A segment
-    meeting the polytope is at 0.
-    """
-    P = np.atleast_2d(np.asarray(P, float))
-    Q = np.atleast_2d(np.asarray(Q, float))
-    u = np.maximum(np.broadcast_to(np.asarray(upper, float), (len(P),)), 0.0)
-    tri, levels = _triangle_tree(poly)
-    L = np.linalg.norm(Q - P, axis=1)
-    k = (np.ceil(L / np.maximum(u, 0.25)) + 1).astype(np.int64)  # samples per segment
-    owner = np.repeat(np.arange(len(P)), k)
-    first = np.cumsum(k) - k
-    t = (np.arange(int(k.sum())) - first[owner]) / np.maximum(k[owner] - 1, 1)
-    pts = P[owner] + t[:, None] * (Q - P)[owner]
-    r = (u + 0.5 * L / np.maximum(k - 1, 1))[owner]
-    keys = _ball_pairs(levels, len(tri), pts, r, owner)
-    out = _pair_min(keys, len(P), len(tri), lambda q, t: segment_triangle_distance(P[q], Q[q], tri[t]))
-    # A segment crossing the surface crosses a measured triangle (0 above); one that does not lies
-    # wholly inside or wholly outside, as its first end does.
-    rest = np.flatnonzero(out > 0)
-    out[rest[poly.contains(P[rest])]] = 0.0
-    return out
-
 #: Surface triangles above which a polytope is first decided by its :func:`shells`.
 MANY_FACES = 1000
 #: Directions of the shells: a Fibonacci lattice on the sphere, plus the six axes.
@@ -447,13 +325,16 @@ SHELL_DIRECTIONS = 250
 _SHELLS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
+@functools.lru_cache(maxsize=4)
 def _sphere_directions(k: int) -> np.ndarray:
-    """``k`` near-uniform unit vectors (a Fibonacci lattice) and the six axis directions."""
+    """The six axis directions and ``k`` near-uniform unit vectors (a Fibonacci lattice); read-only, cached."""
     i = np.arange(k) + 0.5
     z = 1.0 - 2.0 * i / k
     r = np.sqrt(1.0 - z * z)
     phi = i * np.pi * (3.0 - np.sqrt(5.0))
-    return np.vstack([np.eye(3), -np.eye(3), np.c_[r * np.cos(phi), r * np.sin(phi), z]])
+    D = np.vstack([np.eye(3), -np.eye(3), np.c_[r * np.cos(phi), r * np.sin(phi), z]])
+    D.flags.writeable = False  # cached: shared by every caller
+    return D
 
 
 def shells(poly: Polytope):
