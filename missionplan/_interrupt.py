@@ -16,20 +16,31 @@ build in six interrupted in its first seconds):
   numba kernel surfaces as SystemError.
 * An interrupt swallowed on the way could still let a build write its file.
 
+* An interrupt in the middle of starting or stopping a process pool left
+  worker processes running (254 of 300 interrupts at random moments of a
+  small pool's life); they kept the command's stdout and stderr open, so
+  whoever ran it waited on them after ``interrupted`` (a CI run hung 60 s).
+* An interrupt inside a ``__del__`` or a weakref callback is "ignored" by
+  Python with a traceback on stderr.
+
 So :func:`install` records that SIGINT arrived (then raises
 KeyboardInterrupt as Python's own handler does), the command line's
 outermost layers ask :func:`received` whatever came out, and
 :func:`missionplan.atomic.write_atomic` refuses to put a file in place
-after one. Imports nothing (it runs before the command line is imported).
+after one. :func:`deferred` holds an interrupt back until a critical
+section (a pool's start, its stop) is over. An interrupt Python could only
+ignore is ignored silently: it was recorded, so nothing is written after it.
+Imports nothing (it runs before the command line is imported).
 """
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import sys
 import threading
 
-__all__ = ["install", "received", "report"]
+__all__ = ["install", "received", "report", "deferred"]
 
 _state = {"received": False, "reported": False}
 
@@ -39,12 +50,55 @@ def _on_sigint(signum, frame):
     raise KeyboardInterrupt
 
 
+@contextlib.contextmanager
+def deferred():
+    """Inside, a Ctrl-C is held back and raised when the block ends (main thread only; nests).
+
+    Works with or without :func:`install`; a SIGINT handler someone else set
+    (or SIG_IGN) stays theirs. An exception already leaving the block wins.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.getsignal(signal.SIGINT)
+    if old is not _on_sigint and old is not signal.default_int_handler:
+        yield  # nested (ours is holding), or someone else's handler
+        return
+    pending = []
+
+    def hold(signum, frame):
+        if old is _on_sigint:
+            _state["received"] = True
+        pending.append(signum)
+
+    signal.signal(signal.SIGINT, hold)
+    try:
+        yield
+    except BaseException:
+        signal.signal(signal.SIGINT, old)
+        raise
+    signal.signal(signal.SIGINT, old)
+    if pending:
+        raise KeyboardInterrupt
+
+
+def _unraisable(hook):
+    def quiet(unraisable):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            _state["received"] = True  # Python cannot raise it here; it is recorded, nothing is written after it
+            return
+        hook(unraisable)
+
+    return quiet
+
+
 def install() -> None:
     """Record SIGINT from now on (main thread only; a SIGINT someone ignores or handles stays theirs)."""
     if threading.current_thread() is not threading.main_thread():
         return
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, _on_sigint)
+        sys.unraisablehook = _unraisable(sys.unraisablehook)
 
 
 def received() -> bool:

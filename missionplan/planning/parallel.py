@@ -10,7 +10,11 @@ the planner calls.
 * ``workers=1``: in this process.
 * ``workers=N``: ``N`` local processes (``multiprocessing``, forked where
   the platform allows it, so the scene is not copied); the workers ignore
-  Ctrl-C and are terminated when the parent is interrupted.
+  Ctrl-C and are terminated when the parent is interrupted. A Ctrl-C while
+  the pool starts or stops is held back until it has (an interrupt there
+  left workers running, holding the command's stdout and stderr open), and
+  on Linux a worker is killed when its parent dies, whatever the parent
+  died of.
 * ``scheduler="tcp://host:8786"``: the zones run on an existing Dask
   distributed cluster (``pip install 'missionplan[dask]'``); the scene is
   scattered to every worker once. The workers need missionplan installed.
@@ -21,6 +25,9 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import sys
+
+from .. import _interrupt
 from ..errors import MissionPlanError
 
 __all__ = ["zone_runner", "default_workers", "PARALLEL_FROM"]
@@ -71,9 +78,24 @@ def _serial_map(fn, scene, jobs, tick):
     return out
 
 
-def _init_worker(scene) -> None:
+def _die_with_parent(parent: int) -> None:
+    """Linux: SIGKILL this process when its parent dies (prctl PR_SET_PDEATHSIG); elsewhere nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - no libc prctl
+        return
+    if os.getppid() != parent:  # the parent died before the prctl took effect
+        os._exit(1)
+
+
+def _init_worker(scene, parent: int) -> None:
     global _SCENE
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and terminates us
+    _die_with_parent(parent)
     _SCENE = scene
 
 
@@ -87,16 +109,19 @@ def _process_map(workers, fn, scene, jobs, tick):
     ctx = multiprocessing.get_context(method)
     out: list = [None] * len(jobs)
     tasks = [(k, fn, args) for k, args in enumerate(jobs)]
-    pool = ctx.Pool(min(workers, len(jobs)), initializer=_init_worker, initargs=(scene,))
+    with _interrupt.deferred():  # a pool half started cannot be stopped: no interrupt in here
+        pool = ctx.Pool(min(workers, len(jobs)), initializer=_init_worker, initargs=(scene, os.getpid()))
     try:
         for done, (k, result) in enumerate(pool.imap_unordered(_call, tasks), start=1):
             out[k] = result
             tick(done, len(jobs))
-        pool.close()
     except BaseException:
-        pool.terminate()
+        with _interrupt.deferred():
+            pool.terminate()
+            pool.join()
         raise
-    finally:
+    with _interrupt.deferred():
+        pool.close()
         pool.join()
     return out
 
