@@ -11,11 +11,13 @@ its :func:`~missionplan.geometry.polytope.shells` first. Metres, local ENU.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .boxclear import BoxFaces, box_faces, boxes_clear
 from .polytope import Polytope, clip_blocks, near_point_distance, near_segment_distance, point_distance
 from .polytope import in_blocks, segment_distance, shells
 
@@ -53,6 +55,14 @@ class ObstacleSet:
 
     def __len__(self) -> int:
         return len(self.polytopes)
+
+    @functools.cached_property
+    def boxes(self) -> tuple[np.ndarray, BoxFaces | None, np.ndarray]:
+        """The plain boxes (:mod:`missionplan.geometry.boxclear`): a mask, their stacked faces, obstacle -> box row."""
+        plain, faces = box_faces(self.polytopes)
+        row = np.full(len(plain), -1)
+        row[plain] = np.arange(int(plain.sum()))
+        return plain, faces, row
 
 
 def _near_box(lo_cols: np.ndarray, hi_cols: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float) -> np.ndarray:
@@ -197,16 +207,31 @@ def segments_clearance_ok(obstacles: ObstacleSet, P, Q, clearance: float) -> np.
     """Whether each segment P[i]-Q[i] keeps ``clearance`` from every obstacle (exact).
 
     Bounding boxes first, then :func:`_segments_clear` for each obstacle
-    on the segments near it; every step holds at most about
-    :data:`PAIR_BUDGET` pairs in memory.
+    on the segments near it, except plain boxes, whose (segment, box)
+    pairs are decided together (:func:`~missionplan.geometry.boxclear.boxes_clear`,
+    the same booleans); every step holds at most about :data:`PAIR_BUDGET`
+    pairs in memory.
     """
     P = np.atleast_2d(np.asarray(P, float))
     Q = np.atleast_2d(np.asarray(Q, float))
     ok = np.ones(len(P), bool)
     lo_s = np.minimum(P, Q)
     hi_s = np.maximum(P, Q)
+    plain, faces, row = obstacles.boxes if len(obstacles) else (None, None, None)
+    seg, box = [], []
     for i, near in _overlaps(obstacles, lo_s, hi_s, clearance):
+        if plain[i]:
+            seg.append(near)
+            box.append(np.full(len(near), row[i]))
+            continue
         idx = near[ok[near]]
         if len(idx):
             ok[idx] = _segments_clear(P[idx], Q[idx], obstacles.polytopes[i], clearance)
+    if seg:
+        seg, box = np.concatenate(seg), np.concatenate(box)
+        keep = ok[seg]
+        seg, box = seg[keep], box[keep]
+        boxes = [obstacles.polytopes[i] for i in np.flatnonzero(plain)]
+        clear = boxes_clear(P, Q, seg, box, faces, boxes, clearance)
+        ok[seg[~clear]] = False
     return ok

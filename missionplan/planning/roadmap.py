@@ -108,8 +108,10 @@ def radius_edges(nodes: np.ndarray, radius: float) -> np.ndarray:
     if len(nodes) < 2:
         return np.zeros((0, 2), np.int64)
     pairs = cKDTree(nodes).query_pairs(radius, output_type="ndarray").astype(np.int64)
-    if len(pairs):
-        pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    if len(pairs):  # sorted by (i, j) as one code: the order of a lexsort, several times faster
+        n = len(nodes)
+        code = np.sort(pairs[:, 0] * n + pairs[:, 1])
+        pairs = np.c_[code // n, code % n]
     return pairs
 
 

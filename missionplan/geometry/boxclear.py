@@ -1,0 +1,130 @@
+"""Segment clearance against many axis-aligned boxes at once: the cheap steps of the exact test, over all pairs.
+
+:func:`missionplan.geometry.obstacles.segments_clearance_ok` decides a
+segment against one polytope in three steps: clipping against the faces
+pushed out by the clearance (a miss is clear), against the faces (a hit is
+not), then exact distances. On scenes of boxes (pylons) most of the time
+went into running those steps one obstacle at a time and into the exact
+distances. Here the first two steps run over every (segment, box) pair in
+one pass, with the very same arithmetic as
+:func:`~missionplan.geometry.kernels.clip_hits` (a box's face normals are
+exactly the axis vectors, so every product is exact and the booleans are
+bit for bit those of the per-obstacle loop), and one more sound step comes
+before the exact distances: a segment meeting the box grown along a single
+axis by ``clearance - SURE`` has a point within that distance of the box,
+so it is not clear. Only the pairs left (those passing through the rounded
+edges and corners of the grown box) get the exact distance, from
+:func:`~missionplan.geometry.polytope.segment_distance` as before.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kernels import TOL, in_blocks
+from .polytope import segment_distance
+
+__all__ = ["BoxFaces", "box_faces", "boxes_clear", "SURE"]
+
+#: Metres kept from the clearance by the one-axis step, far above rounding (about 1e-10 m at 1e6 m), so the
+#: step never refuses a segment the exact distance would accept.
+SURE = 1e-6
+
+
+class BoxFaces:
+    """Face offsets of the plain boxes of an obstacle set, by axis: ``up`` and ``down`` (o, 3).
+
+    Box ``o`` is ``x[k] <= up[o, k]`` and ``-x[k] <= down[o, k]`` (its own
+    ``b`` entries of the faces with normals ``+e_k`` and ``-e_k``).
+    """
+
+    def __init__(self, A: np.ndarray, b: np.ndarray) -> None:
+        axis = np.abs(A).argmax(axis=2)
+        sign = np.take_along_axis(A, axis[..., None], axis=2)[..., 0]
+        self.up = np.zeros((len(A), 3))
+        self.down = np.zeros((len(A), 3))
+        rows = np.repeat(np.arange(len(A)), 6).reshape(len(A), 6)
+        self.up[rows[sign > 0], axis[sign > 0]] = b[sign > 0]
+        self.down[rows[sign < 0], axis[sign < 0]] = b[sign < 0]
+
+
+def plain_box(poly) -> bool:
+    """A box whose six face normals are exactly the six axis vectors (every box :func:`~polytope.box` makes)."""
+    A = poly.A
+    if not poly.is_box or A.shape != (6, 3) or not np.all(np.isin(A, (-1.0, 0.0, 1.0))):
+        return False
+    return sorted(map(tuple, A.tolist())) == sorted(map(tuple, np.r_[np.eye(3), -np.eye(3)].tolist()))
+
+
+def box_faces(polytopes) -> tuple[np.ndarray, BoxFaces | None]:
+    """Which polytopes are plain boxes (bool per polytope), and their faces (None if there is none)."""
+    plain = np.array([plain_box(p) for p in polytopes], bool)
+    if not plain.any():
+        return plain, None
+    boxes = [polytopes[i] for i in np.flatnonzero(plain)]
+    return plain, BoxFaces(np.stack([p.A for p in boxes]), np.stack([p.b for p in boxes]))
+
+
+def _slab_hits(P, d, up, down, grow_up, grow_down) -> np.ndarray:
+    """:func:`~missionplan.geometry.kernels.clip_hits` against the boxes ``up + grow_up``, ``down + grow_down``.
+
+    The same operations on the same numbers as the face form: for the
+    face ``+e_k``, ``P . a = P_k`` and ``d . a = d_k``; for ``-e_k`` they
+    are ``-P_k`` and ``-d_k`` (negation and products by +-1 are exact).
+    """
+    lo = np.zeros(len(P))
+    hi = np.ones(len(P))
+    out = np.zeros(len(P), bool)
+    for k in range(3):
+        pk, dk = P[:, k], d[:, k]
+        n_up = (up[:, k] + grow_up[k]) - pk
+        n_down = (down[:, k] + grow_down[k]) - (-pk)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_up = n_up / dk
+            t_down = n_down / (-dk)
+        pos, neg = dk > TOL, dk < -TOL
+        hi = np.minimum(hi, np.where(pos, t_up, np.where(neg, t_down, np.inf)))
+        lo = np.maximum(lo, np.where(neg, t_up, np.where(pos, t_down, -np.inf)))
+        flat = np.abs(dk) <= TOL
+        out |= flat & ((n_up < 0) | (n_down < 0))
+    return (lo <= hi) & ~out
+
+
+def _pairs_undecided(P, Q, faces: BoxFaces, k, clearance: float):
+    """For pairs (segment P[i]-Q[i], box k[i]): not clear for sure, and still to measure exactly."""
+    up, down = faces.up[k], faces.down[k]
+    d = Q - P
+    c3, zero = (clearance,) * 3, (0.0,) * 3
+    todo = np.flatnonzero(_slab_hits(P, d, up, down, c3, c3))
+    P, d, up, down = P[todo], d[todo], up[todo], down[todo]
+    hit = _slab_hits(P, d, up, down, zero, zero)
+    grown = clearance - SURE
+    if grown > 0:
+        for ax in range(3):
+            g = tuple(grown if j == ax else 0.0 for j in range(3))
+            left = np.flatnonzero(~hit)
+            hit[left] = _slab_hits(P[left], d[left], up[left], down[left], g, g)
+    blocked = np.zeros(len(k), bool)
+    blocked[todo[hit]] = True
+    undecided = np.zeros(len(k), bool)
+    undecided[todo[~hit]] = True
+    return blocked, undecided
+
+
+def boxes_clear(P: np.ndarray, Q: np.ndarray, seg: np.ndarray, box: np.ndarray, faces: BoxFaces, polytopes,
+                clearance: float) -> np.ndarray:
+    """Whether each pair (segment ``seg[i]``, plain box ``box[i]``) keeps ``clearance`` (exact), in blocks.
+
+    ``box`` indexes ``faces``; ``polytopes[box[i]]`` is the same box as a
+    :class:`~missionplan.geometry.polytope.Polytope` (for the exact distances).
+    """
+    blocked, undecided = in_blocks(lambda s, k: _pairs_undecided(P[s], Q[s], faces, k, clearance), 16, seg, box)
+    ok = ~blocked
+    rest = np.flatnonzero(undecided)
+    if len(rest):
+        order = rest[np.argsort(box[rest], kind="stable")]
+        cuts = np.flatnonzero(np.diff(box[order])) + 1
+        for group in np.split(order, cuts):
+            s = seg[group]
+            ok[group] = segment_distance(P[s], Q[s], polytopes[int(box[group[0]])]) >= clearance
+    return ok
