@@ -16,6 +16,7 @@ SCENES = _ROOT / "tests" / "data" / "scenes"
 from missionplan import examples
 from missionplan.errors import UnreachableError
 from missionplan.mission import from_plan
+from missionplan.planning.bound import held_karp_bound
 from missionplan.planning.planner import plan
 from missionplan.scene import parse_scene
 from missionplan.verify.legs import assert_mission_clear, assert_visits_once
@@ -62,9 +63,14 @@ def test_plan_visits_each_point_once_from_depot_and_stays_clear(name, method):
 @pytest.mark.parametrize("name", ["tiny", "bridge2"])
 def test_length_not_below_lower_bound(name, method):
     p = _plan(name, method)
-    # lower_bound is proven (Held-Karp): no slack; the straight-line tour is not below it either.
+    # lower_bound is proven (Held-Karp with the clearance detours): no slack. The straight-line tour
+    # may be below it (it flies through the clearance), but never below the straight-line bound alone.
     assert p.length >= p.lower_bound > 0, (p.length, p.lower_bound)
-    assert p.euclidean_tour >= p.lower_bound, (p.euclidean_tour, p.lower_bound)
+    pts = np.vstack([p.scene.depot[None], p.scene.points])
+    climb = 2.0 * p.scene.takeoff_height
+    straight = held_karp_bound(pts, p.euclidean_tour - climb).value + climb
+    assert p.euclidean_tour >= straight - 1e-9, (p.euclidean_tour, straight)
+    assert p.lower_bound >= straight - 1e-9, (p.lower_bound, straight)
     assert p.ratio == pytest.approx(p.length / p.lower_bound)
 
 

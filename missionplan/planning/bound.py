@@ -1,9 +1,15 @@
-"""A proven lower bound on the tour: Held and Karp's 1-tree bound with subgradient ascent.
+"""A proven lower bound on the tour: Held and Karp's bound, by the subtour LP.
 
 Every mission visits the depot and every inspection point on a closed
 path, and no path between two points is shorter than the straight line, so
 the optimal obstacle-free (Euclidean) tour through them bounds every plan
-from below. Its value is not known (that is a TSP); a *bound* on it is.
+from below. Nor is a leg shorter than the detour its clearance forces round
+a convex obstacle the straight line would pass too near
+(:mod:`missionplan.geometry.detour`, a closed-form bound on every path that
+keeps the clearance), so the LP prices its near pairs with that length
+instead (the bridge: 1.009 of the plan instead of 1.012; the gas station
+1.054 instead of 1.099; pylon fields of 3,600 points 1.014 instead of
+1.019); the certificate below holds for any pair lengths no leg undercuts. Its value is not known (that is a TSP); a *bound* on it is.
 For penalties ``pi`` on the nodes, a tour's length equals its length under
 ``d(i, j) + pi[i] + pi[j]`` minus ``2 sum(pi)``, and a tour is a 1-tree
 (a spanning tree of nodes 1..n-1 plus two edges of node 0), so
@@ -41,6 +47,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .sparse_subtour import sparse_subtour_bound
 from .subtour import subtour_bound
@@ -67,7 +74,7 @@ class TourBound:
     iterations: int
 
 
-def held_karp_bound(points, upper: float, tour=None) -> TourBound:
+def held_karp_bound(points, upper: float, tour=None, lengths=None) -> TourBound:
     """Lower bound on every closed tour through ``points`` (k, 3), metres.
 
     Parameters
@@ -80,6 +87,15 @@ def held_karp_bound(points, upper: float, tour=None) -> TourBound:
     tour : sequence of int, optional
         That tour, closed (``[0, ..., 0]``): its edges seed the LP's
         candidate pairs (default: the points in their order).
+    lengths : callable, optional
+        ``lengths(i, j)`` for index arrays: for each pair a length no leg
+        between the two points undercuts, at least the straight line
+        (:class:`missionplan.geometry.detour.ClearanceDetours`: the detour
+        round an obstacle the straight line would pass too near). The LP
+        prices its pairs with it (the near ones; every other pair keeps the
+        straight line, which no leg undercuts either), and the bound is
+        then not capped at ``upper``: a straight-line tour may not be
+        flyable.
     """
     pts = np.ascontiguousarray(points, dtype=float)
     n = len(pts)
@@ -88,7 +104,7 @@ def held_karp_bound(points, upper: float, tour=None) -> TourBound:
         return TourBound(two, "exact", 0)
     closed = list(range(n)) + [0] if tour is None else tour
     try:  # HiGHS did not reach an optimum (never seen): the older bounds below still hold
-        return _subtour_lp(pts, upper, closed)
+        return _subtour_lp(pts, upper, closed, lengths)
     except RuntimeError:
         pass
     if n > DENSE_LIMIT:
@@ -96,14 +112,36 @@ def held_karp_bound(points, upper: float, tour=None) -> TourBound:
     return _ascent(pts, upper)
 
 
-def _subtour_lp(pts, upper: float, closed) -> TourBound:
+def _subtour_lp(pts, upper: float, closed, lengths=None) -> TourBound:
     """The subtour LP's certificate: dense up to :data:`LP_LIMIT` points, on sparse candidate pairs beyond."""
+    cap = upper if lengths is None else np.inf
+    more = "" if lengths is None else ", clearance detours"
     if len(pts) > LP_LIMIT:
-        value, rounds = sparse_subtour_bound(pts, closed)
-        return TourBound(float(min(value, upper)), "held-karp (sparse subtour LP)", rounds)
+        value, rounds = sparse_subtour_bound(pts, closed, lengths)
+        return TourBound(float(min(value, cap)), f"held-karp (sparse subtour LP{more})", rounds)
     D = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+    if lengths is not None:
+        e = _near_pairs(pts, closed)
+        D[e[:, 0], e[:, 1]] = D[e[:, 1], e[:, 0]] = lengths(e[:, 0], e[:, 1])
     value, rounds, integral = subtour_bound(D, closed)
-    return TourBound(float(min(value, upper)), "held-karp (optimal)" if integral else "held-karp (subtour LP)", rounds)
+    name = "held-karp (optimal" if integral else "held-karp (subtour LP"
+    return TourBound(float(min(value, cap)), f"{name}{more})", rounds)
+
+
+#: Nearest neighbours per point whose pair lengths the dense LP takes with their detours (the bridge:
+#: 10 already give the value of all pairs, 1.0089 of the plan; 6 give 1.0095).
+DETOUR_NEIGHBOURS = 12
+
+
+def _near_pairs(pts, closed) -> np.ndarray:
+    """Pairs ``i < j``: each point's :data:`DETOUR_NEIGHBOURS` nearest and the tour's edges."""
+    n = len(pts)
+    k = min(DETOUR_NEIGHBOURS, n - 1)
+    _, near = cKDTree(pts).query(pts, k + 1)
+    t = np.asarray(closed, np.int64)
+    e = np.c_[np.r_[np.repeat(np.arange(n), k), t[:-1]], np.r_[near[:, 1:].ravel(), t[1:]]]
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    return e[e[:, 0] != e[:, 1]]
 
 
 def _ascent(pts, upper: float) -> TourBound:

@@ -83,8 +83,14 @@ class Layers:
         return [lab == c for lab, k in zip(self.labels, self.sizes) for c in range(k)]
 
 
-def positive_pairs(pts, u, layers: Layers, y, tree=None):
-    """Every pair ``i < j`` of ``pts`` with ``r_e > 0``: (i, j, r_e), exactly (see the module docstring)."""
+def positive_pairs(pts, u, layers: Layers, y, tree=None, lengths=None):
+    """Every pair ``i < j`` of ``pts`` with ``r_e > 0``: (i, j, r_e), exactly (see the module docstring).
+
+    ``lengths(i, j)``, if given, is a pair length no tour leg undercuts, at
+    least the straight line (:class:`missionplan.geometry.detour.ClearanceDetours`):
+    ``d_e`` is then that length. It only lowers ``r_e``, so the balls still hold
+    every pair that matters; it is evaluated on the pairs positive by the straight line.
+    """
     pts = np.asarray(pts, float)
     u = np.asarray(u, float)
     rho = u + layers.inside(y)
@@ -103,11 +109,15 @@ def positive_pairs(pts, u, layers: Layers, y, tree=None):
     r = u[i] + u[j] + layers.crossing(y, i, j) - np.linalg.norm(pts[i] - pts[j], axis=1)
     keep = r > 0
     i, j, r = i[keep], j[keep], r[keep]
+    if lengths is not None and len(i):
+        r = r + np.linalg.norm(pts[i] - pts[j], axis=1) - lengths(i, j)
+        keep = r > 0
+        i, j, r = i[keep], j[keep], r[keep]
     lo, hi = np.minimum(i, j), np.maximum(i, j)
     return lo, hi, r
 
 
-def sparse_certificate(pts, u, layers: Layers, y, tree=None) -> float:
+def sparse_certificate(pts, u, layers: Layers, y, tree=None, lengths=None) -> float:
     """``2 sum(u) + 2 sum(y) - sum(max(r_e, 0))`` over every pair: a proven lower bound on every tour."""
-    _, _, r = positive_pairs(pts, u, layers, y, tree)
+    _, _, r = positive_pairs(pts, u, layers, y, tree, lengths)
     return float(2.0 * np.sum(u) + 2.0 * np.maximum(np.asarray(y, float), 0.0).sum() - r.sum())

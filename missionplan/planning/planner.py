@@ -28,6 +28,7 @@ from typing import Callable
 import numpy as np
 
 from .bound import held_karp_bound
+from ..geometry.detour import clearance_detours
 from ..coverage.generate import generate_viewpoints, with_viewpoints
 from .cost import global_weights
 from .hierarchy import (NEAR_RADII, REFINE_WINDOW, global_stage, ring_path, visiting_order, zone_stage)
@@ -68,18 +69,22 @@ class Plan:
     length : float
         Metres along ``path`` plus the take-off climb and the landing.
     lower_bound : float
-        A proven lower bound on every mission through these points: Held
-        and Karp's 1-tree bound on the straight-line tour through depot and
-        points (:func:`missionplan.planning.bound.held_karp_bound`), plus
-        climb and landing.
+        A proven lower bound on every mission through these points that
+        keeps the clearance from the convex obstacles: Held and Karp's bound
+        (the subtour LP) on the tour through depot and points, each pair at
+        least its straight line and the detour round a convex obstacle in
+        the way (:func:`missionplan.planning.bound.held_karp_bound`,
+        :mod:`missionplan.geometry.detour`), plus climb and landing.
     euclidean_tour : float
         The LKH tour on straight-line distances through depot and points,
         plus climb and landing: a good obstacle-free tour, not a bound (the
         planned tour may come out shorter when LKH misses the optimum).
     bound_method : str
         How ``lower_bound`` was computed ("held-karp (subtour LP)" up to 400
-        points, "held-karp", "held-karp (optimal)", "two nearest neighbours",
-        "exact").
+        points, "held-karp (sparse subtour LP)" beyond, "held-karp (optimal)"
+        when the LP's solution is a tour, each with ", clearance detours"
+        when some pair took a detour; "held-karp", "two nearest neighbours"
+        if HiGHS fails; "exact" below 3 points).
     legs : LegPlanner
         Plans a clear leg between any two of the depot and the points (the
         sortie splitter's return and re-entry legs use it). Its one state is
@@ -152,7 +157,9 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     seeds = np.random.SeedSequence(scene.planner.seed).spawn(len(zones) + 1)
     t = time.perf_counter()
     euclid, euclid_ring = euclidean_tour(scene)
-    bound = held_karp_bound(np.vstack([scene.depot[None], scene.points]), euclid, np.r_[euclid_ring, 0])
+    detours = clearance_detours(scene)  # none round mesh parts: the method says "clearance detours" only with some
+    bound = held_karp_bound(np.vstack([scene.depot[None], scene.points]), euclid, np.r_[euclid_ring, 0],
+                            detours.lengths if detours.hulls else None)
     bound_time = time.perf_counter() - t
     if method == "hierarchical":
         tick = (lambda done, total: progress("zones", done, total)) if progress else None

@@ -59,15 +59,16 @@ _EPS = 1e-7
 
 
 
-def sparse_subtour_bound(pts, tour) -> tuple[float, int]:
+def sparse_subtour_bound(pts, tour, lengths=None) -> tuple[float, int]:
     """(proven lower bound on every closed tour through ``pts`` (n, 3), LP solves).
 
-    ``tour`` is a closed tour ``[0, ..., 0]`` through all of them.
+    ``tour`` is a closed tour ``[0, ..., 0]`` through all of them;
+    ``lengths(i, j)`` optional pair lengths no leg undercuts (default: the straight line).
     """
     pts = np.ascontiguousarray(pts, dtype=float)
     n = len(pts)
     tree = cKDTree(pts)
-    lp = _SparseLP(pts, _candidates(pts, tree, tour))
+    lp = _SparseLP(pts, _candidates(pts, tree, tour), lengths)
     position = np.empty(n, np.int64)
     position[np.asarray(tour, np.int64)[:-1]] = np.arange(n)
     limit = max(MIN_ROUNDS, min(MAX_ROUNDS, int(WORK // n)))
@@ -79,7 +80,7 @@ def sparse_subtour_bound(pts, tour) -> tuple[float, int]:
         if k > 1 and rounds < limit:  # first join the pieces: their moats
             lp.add_layer(label, k)
             continue
-        i, j, r = positive_pairs(pts, u, lp.layers, y, tree)
+        i, j, r = positive_pairs(pts, u, lp.layers, y, tree, lengths)
         best = max(best, float(2.0 * u.sum() + 2.0 * np.maximum(y, 0.0).sum() - r.sum()))
         layers = [] if k > 1 else _disjoint_layers(n, _cuts(lp.edges, lp.x, position, rounds))
         new = _fresh(n, lp, i, j, r)
@@ -230,8 +231,9 @@ def _fresh(n, lp, i, j, r) -> np.ndarray:
 class _SparseLP:
     """The subtour LP in HiGHS on candidate pairs, grown by columns (pairs) and layers of cut rows."""
 
-    def __init__(self, pts, edges):
+    def __init__(self, pts, edges, lengths=None):
         self.pts, self.n = pts, len(pts)
+        self.lengths = lengths
         self.layers = Layers(self.n)
         self.offsets: list[int] = []
         self.edges = np.zeros((0, 2), np.int64)
@@ -265,7 +267,10 @@ class _SparseLP:
         col, row = self._entries(edges)
         order = np.argsort(col, kind="stable")
         starts = np.searchsorted(col[order], np.arange(len(edges))).astype(np.int32)
-        cost = np.linalg.norm(self.pts[edges[:, 0]] - self.pts[edges[:, 1]], axis=1)
+        if self.lengths is None:
+            cost = np.linalg.norm(self.pts[edges[:, 0]] - self.pts[edges[:, 1]], axis=1)
+        else:
+            cost = self.lengths(edges[:, 0], edges[:, 1])
         k = len(edges)
         self.h.addCols(k, cost, np.zeros(k), np.ones(k), len(row), starts, row[order].astype(np.int32),
                        np.ones(len(row)))
