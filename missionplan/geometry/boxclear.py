@@ -13,16 +13,16 @@ bit for bit those of the per-obstacle loop), and one more sound step comes
 before the exact distances: a segment meeting the box grown along a single
 axis by ``clearance - SURE`` has a point within that distance of the box,
 so it is not clear. Only the pairs left (those passing through the rounded
-edges and corners of the grown box) get the exact distance, from
-:func:`~missionplan.geometry.polytope.segment_distance` as before.
+edges and corners of the grown box) get the exact distance, computed as
+:func:`~missionplan.geometry.polytope.segment_distance` computes it for a
+box (the endpoints' clipped distances, the 12 sides), for all boxes at once.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .kernels import TOL, in_blocks
-from .polytope import segment_distance
+from .kernels import TOL, in_blocks, segment_segment_distance
 
 __all__ = ["BoxFaces", "box_faces", "boxes_clear", "SURE"]
 
@@ -38,7 +38,7 @@ class BoxFaces:
     ``b`` entries of the faces with normals ``+e_k`` and ``-e_k``).
     """
 
-    def __init__(self, A: np.ndarray, b: np.ndarray) -> None:
+    def __init__(self, A: np.ndarray, b: np.ndarray, boxes=()) -> None:
         axis = np.abs(A).argmax(axis=2)
         sign = np.take_along_axis(A, axis[..., None], axis=2)[..., 0]
         self.up = np.zeros((len(A), 3))
@@ -46,6 +46,12 @@ class BoxFaces:
         rows = np.repeat(np.arange(len(A)), 6).reshape(len(A), 6)
         self.up[rows[sign > 0], axis[sign > 0]] = b[sign > 0]
         self.down[rows[sign < 0], axis[sign < 0]] = b[sign < 0]
+        # For the exact distances: corners and the 12 sides, in the polytopes' own order.
+        self.lower = np.array([p.lower for p in boxes]).reshape(-1, 3)
+        self.upper = np.array([p.upper for p in boxes]).reshape(-1, 3)
+        sides = [p.box_edges for p in boxes]
+        self.side_a = np.array([p.vertices[e[:, 0]] for p, e in zip(boxes, sides)]).reshape(-1, 12, 3)
+        self.side_b = np.array([p.vertices[e[:, 1]] for p, e in zip(boxes, sides)]).reshape(-1, 12, 3)
 
 
 def plain_box(poly) -> bool:
@@ -62,7 +68,7 @@ def box_faces(polytopes) -> tuple[np.ndarray, BoxFaces | None]:
     if not plain.any():
         return plain, None
     boxes = [polytopes[i] for i in np.flatnonzero(plain)]
-    return plain, BoxFaces(np.stack([p.A for p in boxes]), np.stack([p.b for p in boxes]))
+    return plain, BoxFaces(np.stack([p.A for p in boxes]), np.stack([p.b for p in boxes]), boxes)
 
 
 def _slab_hits(P, d, up, down, grow_up, grow_down) -> np.ndarray:
@@ -111,20 +117,23 @@ def _pairs_undecided(P, Q, faces: BoxFaces, k, clearance: float):
     return blocked, undecided
 
 
-def boxes_clear(P: np.ndarray, Q: np.ndarray, seg: np.ndarray, box: np.ndarray, faces: BoxFaces, polytopes,
-                clearance: float) -> np.ndarray:
-    """Whether each pair (segment ``seg[i]``, plain box ``box[i]``) keeps ``clearance`` (exact), in blocks.
+def _distance(P: np.ndarray, Q: np.ndarray, faces: BoxFaces, k: np.ndarray) -> np.ndarray:
+    """Exact distance of segments P-Q to boxes ``k`` they do not meet: that of
+    :func:`~missionplan.geometry.polytope.segment_distance` (endpoints by clipping, the 12 sides), all boxes at once."""
+    de = segment_segment_distance(P[:, None], Q[:, None], faces.side_a[k], faces.side_b[k]).min(axis=1)
+    lo, hi = faces.lower[k], faces.upper[k]
+    dp = np.linalg.norm(P - np.clip(P, lo, hi), axis=1)
+    dq = np.linalg.norm(Q - np.clip(Q, lo, hi), axis=1)
+    return np.minimum(np.minimum(dp, dq), de)
 
-    ``box`` indexes ``faces``; ``polytopes[box[i]]`` is the same box as a
-    :class:`~missionplan.geometry.polytope.Polytope` (for the exact distances).
-    """
+
+def boxes_clear(P: np.ndarray, Q: np.ndarray, seg: np.ndarray, box: np.ndarray, faces: BoxFaces,
+                clearance: float) -> np.ndarray:
+    """Whether each pair (segment ``seg[i]``, plain box ``box[i]``) keeps ``clearance`` (exact), in blocks."""
     blocked, undecided = in_blocks(lambda s, k: _pairs_undecided(P[s], Q[s], faces, k, clearance), 16, seg, box)
     ok = ~blocked
     rest = np.flatnonzero(undecided)
     if len(rest):
-        order = rest[np.argsort(box[rest], kind="stable")]
-        cuts = np.flatnonzero(np.diff(box[order])) + 1
-        for group in np.split(order, cuts):
-            s = seg[group]
-            ok[group] = segment_distance(P[s], Q[s], polytopes[int(box[group[0]])]) >= clearance
+        s, k = seg[rest], box[rest]
+        ok[rest] = in_blocks(lambda s, k: _distance(P[s], Q[s], faces, k), 12, s, k) >= clearance
     return ok

@@ -231,7 +231,6 @@ def segments_clearance_ok(obstacles: ObstacleSet, P, Q, clearance: float) -> np.
         seg, box = np.concatenate(seg), np.concatenate(box)
         keep = ok[seg]
         seg, box = seg[keep], box[keep]
-        boxes = [obstacles.polytopes[i] for i in np.flatnonzero(plain)]
-        clear = boxes_clear(P, Q, seg, box, faces, boxes, clearance)
+        clear = boxes_clear(P, Q, seg, box, faces, clearance)
         ok[seg[~clear]] = False
     return ok

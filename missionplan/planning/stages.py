@@ -9,7 +9,8 @@ import numpy as np
 
 from ..errors import UnreachableError
 from .legs import Legs
-from .paths import chain, polyline_length, shortest_path_closure, smooth_chains
+from ..geometry.polyline import polyline_lengths
+from .paths import chain, shortest_path_closure, smooth_chains
 from .roadmap import build_roadmap, sample_free_points
 from .zones import region_padding
 from .nearpaths import check_memory
@@ -132,9 +133,9 @@ def smoothed_legs(scene, rm, clock, subset=None, closure=None, obstacles=None) -
     obstacles = scene.obstacle_set if obstacles is None else obstacles
     smooth = smooth_chains(chains, obstacles, scene.vehicle.clearance)
     length = np.zeros((n, n))
-    polylines = {}
-    for (a, b), pl in zip(pairs, smooth):
-        polylines[(a, b)] = pl
-        length[a, b] = length[b, a] = polyline_length(pl)
+    if pairs:
+        i, j = np.array(pairs).T
+        length[i, j] = length[j, i] = polyline_lengths(smooth)
+    polylines = dict(zip(pairs, smooth))
     clock.add("paths", t)
     return Legs(length=length, polylines=polylines)
