@@ -22,6 +22,7 @@ __all__ = [
     "integer_weights",
     "lkh",
     "lkh_euclidean",
+    "lkh_reorder",
     "brute_force",
     "closed_tour",
     "hamiltonian_path",
@@ -42,7 +43,8 @@ def integer_weights(D: np.ndarray, cap: int = WEIGHT_CAP) -> np.ndarray:
     return np.rint(D * scale).astype(np.int64)
 
 
-def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20, max_candidates: int | None = None) -> list:
+def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20, max_candidates: int | None = None,
+        subgradient: bool = True) -> list:
     """LKH-3 (elkai) on an integer matrix; closed tour from node 0.
 
     elkai's ``DistanceMatrix.solve_tsp`` fixes LKH's MAX_TRIALS to the
@@ -52,7 +54,8 @@ def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20, max_candidates: int 
     that parameter, and up to 400 nodes 4 candidate edges per node instead
     of 5 (bridge: 0.12 s instead of 0.38 s, a Euclidean tour 0.02 % longer;
     at 1441 nodes 4 candidates gave a 9 % longer tour, so LKH's 5 stay there). Turning LKH's subgradient ascent off as
-    well is faster still, but made the forced-edge global tour 12 % longer. LKH's
+    well is faster still, but made the forced-edge global tour 12 % longer; ``subgradient=False``
+    does it where that was measured not to cost (:func:`lkh_reorder`). LKH's
     own fixed seed keeps it deterministic.
     """
     n = len(W)
@@ -67,10 +70,25 @@ def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20, max_candidates: int 
     body = "\n".join(" ".join(map(str, row)) for row in W.tolist())
     problem = (f"TYPE : {kind}\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
                f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\n")
+    ascent = "" if subgradient else "SUBGRADIENT = NO\n"
     params = (f"RUNS = {int(runs)}\nMAX_TRIALS = {min(n, int(max_trials))}\n"
-              f"MAX_CANDIDATES = {int(max_candidates)}\nPROBLEM_FILE = :stdin:\n")
+              f"MAX_CANDIDATES = {int(max_candidates)}\n{ascent}PROBLEM_FILE = :stdin:\n")
     tour = [int(v) - 1 for v in _elkai.solve_problem(params, problem)]
     return tour + [tour[0]]
+
+
+def lkh_reorder(W: np.ndarray) -> list:
+    """:func:`lkh` without LKH's subgradient ascent: the re-ordering of a whole ring (no forced edges).
+
+    The ascent (Held-Karp penalties before the alpha-nearness candidates) was
+    about 60 % of that LKH call on the bridge (88 -> 37 ms, the same tour).
+    Over 13 more bridge scenes (seeds 1-7 of the shipped one, 2-8 pylons)
+    the planned tours came out from 0.5 % shorter to 0.16 % longer, 0.06 %
+    shorter on average; the plan also keeps the best of this order and
+    the two it started from. Forced-edge instances (the unit tour, windows)
+    keep the ascent: without it they came out 12 % longer.
+    """
+    return lkh(W, subgradient=False)
 
 
 #: Above this many points, :func:`lkh_euclidean` gives LKH coordinates with

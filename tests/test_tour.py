@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from missionplan.tsp import brute_force, closed_tour, hamiltonian_path, integer_weights, lkh, tour_length
+from missionplan.tsp import brute_force, closed_tour, hamiltonian_path, integer_weights, lkh, lkh_reorder, tour_length
 
 
 def _sym(n, seed, integer=True):
@@ -88,6 +88,15 @@ def test_lkh_agrees_with_brute_force_on_8_nodes(seed):
     ta = closed_tour(D, forced=[(2, 5)])
     tb = closed_tour(D, forced=[(2, 5)], solver=brute_force)
     assert tour_length(D, ta) == pytest.approx(tour_length(D, tb), rel=1e-6)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_lkh_without_ascent_agrees_with_brute_force_on_9_nodes(seed):
+    D = _sym(9, 300 + seed, integer=seed % 2 == 1)
+    W = integer_weights(D)
+    a = lkh_reorder(W)
+    assert a[0] == a[-1] == 0 and sorted(a[:-1]) == list(range(9))
+    assert tour_length(W, a) == tour_length(W, brute_force(W))
 
 
 def test_integer_weights_scale_to_cap():

@@ -28,7 +28,7 @@ from .legs import LegPlanner, Legs, RoadmapView, join
 from .nearpaths import CHUNK_BYTES, check_memory, near_closure
 from .paths import shortest_path_closure
 from .stages import Clock, connected_roadmap, scene_region, smoothed_legs
-from ..tsp import closed_tour, hamiltonian_path
+from ..tsp import closed_tour, hamiltonian_path, lkh_reorder
 from .cost import simulated_zone_legs
 
 __all__ = ["ZoneResult", "plan_zone", "zone_stage", "global_stage", "visiting_order", "reorder", "ring_path", "Weights",
@@ -290,7 +290,7 @@ def reorder(weights: Weights, seq: np.ndarray, solver, run=None) -> np.ndarray:
     """
     n = len(seq)
     if n <= REFINE_WINDOW:
-        tour = closed_tour(weights.block(seq), solver=solver)
+        tour = closed_tour(weights.block(seq), solver=solver or lkh_reorder)
         return seq[np.asarray(tour[:-1])]
     new = seq.copy()
     size = REFINE_WINDOW - 1
