@@ -53,6 +53,21 @@ class ObstacleSet:
         """The prepared set of some of the obstacles, by index."""
         return ObstacleSet.of([self.polytopes[i] for i in indices])
 
+    @functools.cached_property
+    def centre_tree(self) -> tuple:
+        """(box centres, half-extents, k-d tree of the centres), built once: many small queries share it.
+
+        Built per query before, it was 60 % of ``_overlaps`` with 480
+        obstacles and grew with the obstacles times the queries.
+        """
+        c = 0.5 * (self.lower + self.upper)
+        return c, 0.5 * (self.upper - self.lower), cKDTree(c)
+
+    @functools.cached_property
+    def largest_half(self) -> float:
+        """The largest half-extent of any obstacle's box (the reach of a centre search)."""
+        return float(self.centre_tree[1].max()) if len(self.polytopes) else 0.0
+
     def __len__(self) -> int:
         return len(self.polytopes)
 
@@ -107,9 +122,7 @@ def _overlaps(obstacles: "ObstacleSet", lo_q: np.ndarray, hi_q: np.ndarray, marg
         return
     c_q = 0.5 * (lo_q + hi_q)
     h_q = 0.5 * (hi_q - lo_q)
-    c_o = 0.5 * (obstacles.lower + obstacles.upper)
-    h_o = 0.5 * (obstacles.upper - obstacles.lower)
-    tree_o = cKDTree(c_o)
+    c_o, h_o, tree_o = obstacles.centre_tree
     # Queries in buckets of similar size, so one long segment does not
     # widen the search of all the short ones.
     size = h_q.max(axis=1)
@@ -117,7 +130,7 @@ def _overlaps(obstacles: "ObstacleSet", lo_q: np.ndarray, hi_q: np.ndarray, marg
     qs_all, os_all = [], []
     for b in np.unique(bucket):
         sel = np.flatnonzero(bucket == b)
-        reach = float(size[sel].max() + h_o.max() + margin) + 1e-9
+        reach = float(size[sel].max() + obstacles.largest_half + margin) + 1e-9
         pairs = cKDTree(c_q[sel]).sparse_distance_matrix(tree_o, reach, p=np.inf, output_type="ndarray")
         qs_all.append(sel[pairs["i"].astype(np.int64)])
         os_all.append(pairs["j"].astype(np.int64))
