@@ -52,6 +52,8 @@ class BoxFaces:
         sides = [p.box_edges for p in boxes]
         self.side_a = np.array([p.vertices[e[:, 0]] for p, e in zip(boxes, sides)]).reshape(-1, 12, 3)
         self.side_b = np.array([p.vertices[e[:, 1]] for p, e in zip(boxes, sides)]).reshape(-1, 12, 3)
+        self.side_lo = np.minimum(self.side_a, self.side_b)
+        self.side_hi = np.maximum(self.side_a, self.side_b)
 
 
 def plain_box(poly) -> bool:
@@ -117,14 +119,27 @@ def _pairs_undecided(P, Q, faces: BoxFaces, k, clearance: float):
     return blocked, undecided
 
 
-def _distance(P: np.ndarray, Q: np.ndarray, faces: BoxFaces, k: np.ndarray) -> np.ndarray:
-    """Exact distance of segments P-Q to boxes ``k`` they do not meet: that of
-    :func:`~missionplan.geometry.polytope.segment_distance` (endpoints by clipping, the 12 sides), all boxes at once."""
-    de = segment_segment_distance(P[:, None], Q[:, None], faces.side_a[k], faces.side_b[k]).min(axis=1)
+def _distance(P: np.ndarray, Q: np.ndarray, faces: BoxFaces, k: np.ndarray, reach: float) -> np.ndarray:
+    """Exact distance of segments P-Q to boxes ``k`` they do not meet, where it is below ``reach``.
+
+    Computed as :func:`~missionplan.geometry.polytope.segment_distance`
+    computes it for a box (the endpoints' clipped distances, the 12 sides),
+    all boxes at once; a side whose bounding box lies farther than
+    ``reach + SURE`` from the segment's is not measured (its distance is
+    larger still), so the result is exact below ``reach`` and above it
+    only known to be above it.
+    """
+    lo_s, hi_s = np.minimum(P, Q)[:, None], np.maximum(P, Q)[:, None]
+    gap = np.maximum(np.maximum(lo_s - faces.side_hi[k], faces.side_lo[k] - hi_s), 0.0)
+    near = np.einsum("mei,mei->me", gap, gap) <= (reach + SURE) ** 2
+    de = np.full(near.shape, np.inf)
+    rows, sides = np.nonzero(near)
+    ks = k[rows]
+    de[rows, sides] = segment_segment_distance(P[rows], Q[rows], faces.side_a[ks, sides], faces.side_b[ks, sides])
     lo, hi = faces.lower[k], faces.upper[k]
     dp = np.linalg.norm(P - np.clip(P, lo, hi), axis=1)
     dq = np.linalg.norm(Q - np.clip(Q, lo, hi), axis=1)
-    return np.minimum(np.minimum(dp, dq), de)
+    return np.minimum(np.minimum(dp, dq), de.min(axis=1))
 
 
 def boxes_clear(P: np.ndarray, Q: np.ndarray, seg: np.ndarray, box: np.ndarray, faces: BoxFaces,
@@ -135,5 +150,5 @@ def boxes_clear(P: np.ndarray, Q: np.ndarray, seg: np.ndarray, box: np.ndarray, 
     rest = np.flatnonzero(undecided)
     if len(rest):
         s, k = seg[rest], box[rest]
-        ok[rest] = in_blocks(lambda s, k: _distance(P[s], Q[s], faces, k), 12, s, k) >= clearance
+        ok[rest] = in_blocks(lambda s, k: _distance(P[s], Q[s], faces, k, clearance), 48, s, k) >= clearance
     return ok
