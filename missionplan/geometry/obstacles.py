@@ -114,11 +114,14 @@ def _overlaps(obstacles: "ObstacleSet", lo_q: np.ndarray, hi_q: np.ndarray, marg
     if not len(lo_q) or not n_obs:
         return
     if n_obs <= _TREE_FROM:
-        lo_cols, hi_cols = np.ascontiguousarray(lo_q.T), np.ascontiguousarray(hi_q.T)
-        for i in range(n_obs):
-            near = np.flatnonzero(_near_box(lo_cols, hi_cols, obstacles.lower[i], obstacles.upper[i], margin))
-            if len(near):
-                yield i, near
+        yield from _scan(obstacles, range(n_obs), lo_q, hi_q, margin)
+        return
+    # Queries in a small region (one leg's samples) meet few obstacles: those whose box meets the
+    # queries' own box, scanned, without building a tree of the queries (the same pairs, in the same order).
+    span_lo, span_hi = lo_q.min(axis=0) - margin, hi_q.max(axis=0) + margin
+    few = np.flatnonzero(np.all((obstacles.lower <= span_hi) & (obstacles.upper >= span_lo), axis=1))
+    if len(few) <= _TREE_FROM:
+        yield from _scan(obstacles, few.tolist(), lo_q, hi_q, margin)
         return
     c_q = 0.5 * (lo_q + hi_q)
     h_q = 0.5 * (hi_q - lo_q)
@@ -144,6 +147,15 @@ def _overlaps(obstacles: "ObstacleSet", lo_q: np.ndarray, hi_q: np.ndarray, marg
     for qs, os_ in zip(np.split(q, cuts), np.split(o, cuts)):
         if len(qs):
             yield int(os_[0]), qs
+
+
+def _scan(obstacles: "ObstacleSet", which, lo_q: np.ndarray, hi_q: np.ndarray, margin: float):
+    """:func:`_overlaps` by one vectorised scan per obstacle of ``which`` (ascending indices)."""
+    lo_cols, hi_cols = np.ascontiguousarray(lo_q.T), np.ascontiguousarray(hi_q.T)
+    for i in which:
+        near = np.flatnonzero(_near_box(lo_cols, hi_cols, obstacles.lower[i], obstacles.upper[i], margin))
+        if len(near):
+            yield i, near
 
 
 def _max_plane(x: np.ndarray, poly: Polytope) -> np.ndarray:
