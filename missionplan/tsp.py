@@ -23,6 +23,8 @@ __all__ = [
     "lkh",
     "lkh_euclidean",
     "lkh_reorder",
+    "lkh_short_path",
+    "SHORT_PATH",
     "brute_force",
     "closed_tour",
     "hamiltonian_path",
@@ -44,7 +46,7 @@ def integer_weights(D: np.ndarray, cap: int = WEIGHT_CAP) -> np.ndarray:
 
 
 def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20, max_candidates: int | None = None,
-        subgradient: bool = True) -> list:
+        subgradient: bool = True, initial_period: int | None = None) -> list:
     """LKH-3 (elkai) on an integer matrix; closed tour from node 0.
 
     elkai's ``DistanceMatrix.solve_tsp`` fixes LKH's MAX_TRIALS to the
@@ -71,6 +73,8 @@ def lkh(W: np.ndarray, runs: int = 1, max_trials: int = 20, max_candidates: int 
     problem = (f"TYPE : {kind}\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
                f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\n")
     ascent = "" if subgradient else "SUBGRADIENT = NO\n"
+    if initial_period is not None:
+        ascent += f"INITIAL_PERIOD = {int(initial_period)}\n"
     params = (f"RUNS = {int(runs)}\nMAX_TRIALS = {min(n, int(max_trials))}\n"
               f"MAX_CANDIDATES = {int(max_candidates)}\n{ascent}PROBLEM_FILE = :stdin:\n")
     tour = [int(v) - 1 for v in _elkai.solve_problem(params, problem)]
@@ -89,6 +93,22 @@ def lkh_reorder(W: np.ndarray) -> list:
     keep the ascent: without it they came out 12 % longer.
     """
     return lkh(W, subgradient=False)
+
+
+#: Up to this many nodes (dummy included), :func:`hamiltonian_path` runs :func:`lkh_short_path`.
+SHORT_PATH = 64
+
+
+def lkh_short_path(W: np.ndarray) -> list:
+    """:func:`lkh` with a short ascent and 5 trials: a zone's Hamiltonian path (at most :data:`SHORT_PATH` nodes).
+
+    LKH's ascent starts with a period of max(n / 2, 100) steps, long for a
+    zone of 30 points; with 20 steps and 5 trials the six bridge zones took
+    6.5 ms instead of 18 ms with the same six paths, and the planned tours
+    of every golden scene and of 13 more bridge scenes (seeds 1-7, 2-8
+    pylons) came out the same length.
+    """
+    return lkh(W, max_trials=5, initial_period=20)
 
 
 #: Above this many points, :func:`lkh_euclidean` gives LKH coordinates with
@@ -210,9 +230,9 @@ def hamiltonian_path(D: np.ndarray, *, solver: Solver | None = None) -> list:
     -------
     list of the n node indices in path order.
     """
-    solver = solver or lkh
     D = np.asarray(D, float)
     n = len(D)
+    solver = solver or (lkh_short_path if n + 1 <= SHORT_PATH else lkh)
     if n == 1:
         return [0]
     ext = np.zeros((n + 1, n + 1))
