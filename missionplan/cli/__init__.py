@@ -8,7 +8,14 @@ modules load lazily (:data:`missionplan.cli.app.COMMANDS`): ``missionplan
 
 from __future__ import annotations
 
-from .. import _interrupt
+import os
+
+# The planner's matrix products are tiny ((n, 3) by (3, 6) and the like): OpenBLAS's worker threads bring
+# nothing there and spin between calls, burning the CPU of a shared machine (build of the bridge: 1.55 ->
+# 1.27 CPU s, 1.53 -> 1.41 s wall). One thread unless the user chose; numpy is not imported yet here.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from .. import _interrupt  # noqa: E402 - after the thread setting, which must precede any numpy import
 
 _interrupt.install()  # the console script imports this package first: Ctrl-C is recorded from here on
 
