@@ -1,21 +1,31 @@
 """Start-up and small-scene speed: ``missionplan --help``, ``missionplan build`` of the bridge, ``plan(bridge)``.
 
 Each command runs ``--repeat`` times in a fresh interpreter; wall and CPU
-seconds (user + system of the child) are reported as medians, beside the
-in-process planning time of the bridge (180 points, after one warm-up
-plan). A last column names the heavy stacks each command imported (one
-more run in a fresh interpreter, reading ``sys.modules``). Prints a table,
-the load average before and after, and writes ``benchmarks/results/startup.csv``.
+seconds (user + system of the child) are reported as medians. The
+in-process planning of the bridge (180 points) runs ``--plans`` plans in
+each of ``--repeat`` fresh interpreters after one warm-up plan; its row is
+the median over all of them, wall and CPU (``time.process_time``), and the
+rows below it are the medians of the plan's own phase timings
+(``Plan.timings``: wall seconds of graph, paths, tsp and bound) with the
+tour length, which must not change with speed work. A last column names
+the heavy stacks each command imported (one more run in a fresh
+interpreter, reading ``sys.modules``). Prints a table, the load average
+before and after (the machine may be shared: CPU seconds are the better
+guide then), and writes ``benchmarks/results/startup.csv``.
 
 Usage::
 
-    python benchmarks/startup.py [--repeat 5]
+    python benchmarks/startup.py [--repeat 5] [--plans 5] [--code OTHER_CHECKOUT] [--csv PATH]
+
+``--code`` runs another checkout's missionplan (its scene too), for a
+before/after comparison on one machine within minutes.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
 import resource
 import statistics
@@ -29,15 +39,19 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).resolve().parent / "results"
 
 _IN_PROCESS = r"""
-import sys, time
+import json, sys, time
 from missionplan import load_scene
 from missionplan.planning import plan
 scene = load_scene(sys.argv[1])
-plan(scene)  # warm-up: numba caches, LKH, first imports
-t0, c0 = time.perf_counter(), time.process_time()
-plan(load_scene(sys.argv[1]))
-print(time.perf_counter() - t0, time.process_time() - c0)
+plan(scene)  # warm-up: LKH, first imports and first calls
+for _ in range(int(sys.argv[2])):
+    t0, c0 = time.perf_counter(), time.process_time()
+    p = plan(load_scene(sys.argv[1]))
+    print(json.dumps({"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0, "length": p.length,
+                      **{k: p.timings.get(k, 0.0) for k in ("graph", "paths", "tsp", "bound")}}))
 """
+
+PHASES = ("graph", "paths", "tsp", "bound")
 
 
 # Run the CLI in-process, then print the heavy stacks it imported (no --quiet needed: not a terminal).
@@ -54,16 +68,16 @@ print(" ".join(h for h in heavy if h in sys.modules) or "-", file=sys.stderr)
 """
 
 
-def _heavy(args) -> str:
-    out = subprocess.run([sys.executable, "-c", _IMPORTS, *args], capture_output=True, text=True, cwd=ROOT,
-                         env=dict(os.environ, PYTHONPATH=str(ROOT)))
+def _heavy(args, code: Path) -> str:
+    out = subprocess.run([sys.executable, "-c", _IMPORTS, *args], capture_output=True, text=True, cwd=code,
+                         env=dict(os.environ, PYTHONPATH=str(code)))
     return out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "?"
 
 
-def _timed(cmd) -> tuple[float, float]:
+def _timed(cmd, code: Path) -> tuple[float, float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    subprocess.run(cmd, check=True, capture_output=True, cwd=code, env=dict(os.environ, PYTHONPATH=str(code)))
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -72,8 +86,12 @@ def _timed(cmd) -> tuple[float, float]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--plans", type=int, default=5, help="timed in-process plans per fresh interpreter")
+    ap.add_argument("--code", type=Path, default=ROOT, help="the checkout whose missionplan runs (default: this one)")
+    ap.add_argument("--csv", type=Path, default=RESULTS / "startup.csv")
     args = ap.parse_args(argv)
-    bridge = str(ROOT / "missions" / "bridge.yaml")
+    code = args.code.resolve()
+    bridge = str(code / "missions" / "bridge.yaml")
     rows = []
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as d:
@@ -82,26 +100,30 @@ def main(argv=None) -> int:
             "missionplan build bridge": ["build", bridge, "-o", str(Path(d) / "b.plan"), "--quiet"],
         }
         for name, cli in cases.items():
-            runs = [_timed([sys.executable, "-m", "missionplan", *cli]) for _ in range(args.repeat)]
+            runs = [_timed([sys.executable, "-m", "missionplan", *cli], code) for _ in range(args.repeat)]
             rows.append({"case": name, "wall_s": statistics.median(r[0] for r in runs),
-                         "cpu_s": statistics.median(r[1] for r in runs), "heavy_imports": _heavy(cli)})
-    runs = []
+                         "cpu_s": statistics.median(r[1] for r in runs), "heavy_imports": _heavy(cli, code)})
+    plans = []
     for _ in range(args.repeat):
-        out = subprocess.run([sys.executable, "-c", _IN_PROCESS, bridge], check=True, capture_output=True, text=True,
-                             env=dict(os.environ, PYTHONPATH=str(ROOT)))
-        runs.append([float(v) for v in out.stdout.split()[-2:]])
-    rows.append({"case": "plan(bridge) in-process", "wall_s": statistics.median(r[0] for r in runs),
-                 "cpu_s": statistics.median(r[1] for r in runs), "heavy_imports": ""})
-    print(f"{'case':>28}  {'wall s':>7}  {'cpu s':>7}  heavy stacks imported")
+        out = subprocess.run([sys.executable, "-c", _IN_PROCESS, bridge, str(args.plans)], check=True,
+                             capture_output=True, text=True, cwd=code, env=dict(os.environ, PYTHONPATH=str(code)))
+        plans += [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
+    length = f"tour {plans[-1]['length']:.4f} m"
+    rows.append({"case": "plan(bridge) in-process", "wall_s": statistics.median(r["wall"] for r in plans),
+                 "cpu_s": statistics.median(r["cpu"] for r in plans), "heavy_imports": length})
+    for phase in PHASES:
+        rows.append({"case": f"  plan phase {phase} (wall)", "wall_s": statistics.median(r[phase] for r in plans),
+                     "cpu_s": float("nan"), "heavy_imports": ""})
+    print(f"{'case':>28}  {'wall s':>7}  {'cpu s':>7}  heavy stacks imported / tour")
     for r in rows:
         print(f"{r['case']:>28}  {r['wall_s']:7.3f}  {r['cpu_s']:7.3f}  {r['heavy_imports']}")
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    with open(RESULTS / "startup.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=("case", "wall_s", "cpu_s", "heavy_imports"))
+    load_after = os.getloadavg()[0]
+    args.csv.parent.mkdir(parents=True, exist_ok=True)
+    with open(args.csv, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=("case", "wall_s", "cpu_s", "heavy_imports", "load_before", "load_after"))
         w.writeheader()
-        w.writerows(rows)
-    print(f"load average {load_before:.1f} before, {os.getloadavg()[0]:.1f} after (1 min); "
-          f"wrote {RESULTS / 'startup.csv'}")
+        w.writerows({**r, "load_before": f"{load_before:.2f}", "load_after": f"{load_after:.2f}"} for r in rows)
+    print(f"load average {load_before:.1f} before, {load_after:.1f} after (1 min); code {code}; wrote {args.csv}")
     return 0
 
 
