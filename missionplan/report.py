@@ -86,10 +86,15 @@ class PlanReport:
             won = c.get("method", "split")
             lines.append(f"sorties        {len(self.sorties)} ({c.get('reason', '')})")
             lines.append(f"  split        {c.get('split_total_time', 0):.0f} s total in {c.get('split_sorties', 0)} sorties")
-            lines.append(f"  vrp          {c.get('vrp_total_time', 0):.0f} s total in {c.get('vrp_sorties', 0)} sorties"
-                         + ("" if c.get("vrp_feasible", True) else " (over a limit by the re-estimate)"))
-            lines.append(f"  kept         {won}: " + (f"{c.get('saving_pct', 0):.1f} % less time than the split" if won == "vrp"
-                                                      else f"the VRP saves nothing ({c.get('saving_pct', 0):+.1f} %)"))
+            if "vrp_skipped" in c:
+                lines.append(f"  vrp          not run: {c['vrp_skipped']}")
+                lines.append("  kept         split")
+            else:
+                lines.append(f"  vrp          {c.get('vrp_total_time', 0):.0f} s total in {c.get('vrp_sorties', 0)} sorties"
+                             + ("" if c.get("vrp_feasible", True) else " (over a limit by the re-estimate)"))
+                lines.append(f"  kept         {won}: " + (f"{c.get('saving_pct', 0):.1f} % less time than the split"
+                                                          if won == "vrp" else
+                                                          f"the VRP saves nothing ({c.get('saving_pct', 0):+.1f} %)"))
             for i, s in enumerate(self.sorties, start=1):
                 lines.append(f"  {i:<12} {s['points']} pts, {s['length']:.1f} m, {s['time']:.0f} s, {s['items']} items;"
                              f" ends: {s['reason']}")

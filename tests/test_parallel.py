@@ -171,3 +171,27 @@ def test_cli_memory_error_is_one_line_exit_1(tmp_path, monkeypatch):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "GB" in lines[0] and "lower planner." in lines[0], r.stderr
     assert not out.exists()
+
+
+def test_flat_plan_checks_its_all_pairs_memory(monkeypatch, tmp_path):
+    """--flat holds paths between all terminals: too big for the machine is exit 1 naming the way out, nothing written."""
+    from typer.testing import CliRunner
+
+    from missionplan.cli import app
+
+    raw = _grid()
+    T = 1 + len(parse_scene(raw).points)
+    need = 3500.0 * T * (T - 1) / 2  # the legs alone, without the Dijkstra rows
+    monkeypatch.setattr(nearpaths, "available_memory", lambda: need * 0.9)
+    with pytest.raises(MemoryLimitError, match="plan hierarchically"):
+        plan(parse_scene(raw), method="flat")
+    scene = tmp_path / "g.yaml"
+    scene.write_text(yaml.safe_dump(raw))
+    out = tmp_path / "g.plan"
+    r = CliRunner().invoke(app, ["build", str(scene), "-o", str(out), "--flat"])
+    assert r.exit_code == 1, r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "flat plan" in lines[0] and "without --flat" in lines[0], r.stderr
+    assert not out.exists()
+    monkeypatch.setattr(nearpaths, "available_memory", lambda: 64 * 2**30)  # enough: the same scene plans
+    assert plan(parse_scene(raw), method="flat").length > 0

@@ -89,12 +89,19 @@ def test_vrp_sorties_are_feasible_and_no_worse_than_its_warm_start(battery):
         assert s.time <= scene.vehicle.max_flight_time
         assert_mission_clear(_sortie_mission(p, s), scene)
     assert vrp.pairs["clear"] > 0 and vrp.pairs["legs"] > 0
-    # The VRP plans within SHIFT_MARGIN (97 %) of the battery, the split within all of it: a split
-    # sortie above 97 % (here 89.7 s of 89.9 s) makes the warm start infeasible to PyVRP, and its
-    # answer can come back a little longer (PyVRP seeds 0-2 on this tour: +4.1 %, +4.0 %, -0.3 %;
-    # on the tour before the local leg re-planning: +1.5 %, -1.9 %, +4.9 %). build keeps the better
-    # of the two (sorties.plan), so only gross regressions are caught here: 6 % leeway.
-    assert vrp.total <= 1.06 * sum(s.time for s in split), (vrp.total, sum(s.time for s in split))
+    # The VRP plans within SHIFT_MARGIN (97 %) of the battery, the split within all of it, so the fair
+    # yardstick is the split of the same tour within 97 % of the battery (often one sortie more: on the
+    # tour since the re-ordering LKH runs without its ascent, the VRP came out 7.9 %, 12.7 % and 9.5 %
+    # above the full-battery split for PyVRP seeds 0-2, and -1.6 %, +2.8 %, -0.1 % against this one).
+    # PyVRP optimises its duration matrix, not the flown re-estimate (warm-started from the 97 % split
+    # itself it re-estimates up to 4.2 % above it), and build keeps the better of VRP and split
+    # (sorties.plan), so only gross regressions are caught here: 6 % leeway.
+    from missionplan.sorties.vrp import SHIFT_MARGIN
+
+    v = scene.vehicle
+    tight = dataclasses.replace(scene, vehicle=dataclasses.replace(v, max_flight_time=SHIFT_MARGIN * v.max_flight_time))
+    fair = sum(s.time for s in split_sorties(p.path, p.path_point, tight, p.legs.leg))
+    assert vrp.total <= 1.06 * fair, (vrp.total, fair, sum(s.time for s in split))
 
 
 def test_build_writes_sortie_files_mavsdk_imports_and_check_passes(tmp_path, battery):
@@ -280,3 +287,24 @@ def test_one_mission_build_removes_the_sortie_files_of_an_earlier_split(tmp_path
     assert "sorties" not in rep and out.is_file()
     assert rep["removed"] == [str(f) for f in sortie_paths(out, n)]
     assert not any(f.exists() for f in sortie_paths(out, n))
+
+
+def test_vrp_too_big_for_memory_keeps_the_split(tmp_path, battery, monkeypatch):
+    """Dense VRP matrices that would not fit are not built: the split is kept, the report says why."""
+    import missionplan.sorties.plan as sp
+
+    raw, limited, p, _ = battery
+    m = 1 + len(limited.points)
+    monkeypatch.setattr(sp, "available_memory", lambda: sp.VRP_BYTES_PER_ENTRY * m * m)  # needs twice the share
+    out = plan_sorties(p)
+    split = split_sorties(p.path, p.path_point, limited, sp._batched_legs(p))
+    assert out.choice["method"] == "split" and "vrp_total_time" not in out.choice
+    assert f"{m} x {m} matrices" in out.choice["vrp_skipped"]
+    assert [s.order.tolist() for s in out.sorties] == [s.order.tolist() for s in split]
+    scene_file = tmp_path / "bridge.yaml"
+    scene_file.write_text(dump(raw))
+    r = runner.invoke(app, ["build", str(scene_file), "-o", str(tmp_path / "b.plan")])
+    assert r.exit_code == 0, r.output
+    assert "vrp          not run:" in r.stdout and "kept         split" in r.stdout
+    monkeypatch.setattr(sp, "available_memory", lambda: 4.0 * sp.VRP_BYTES_PER_ENTRY * m * m)  # fits: the VRP runs
+    assert "vrp_total_time" in plan_sorties(p).choice

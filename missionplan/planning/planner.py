@@ -33,6 +33,7 @@ from ..coverage.generate import generate_viewpoints, with_viewpoints
 from .cost import global_weights
 from .hierarchy import (NEAR_RADII, REFINE_WINDOW, global_stage, ring_path, visiting_order, zone_stage)
 from .legs import LegCache, LegPlanner, Legs, RoadmapView
+from .nearpaths import check_memory
 from .parallel import zone_runner
 from .paths import polyline_length, shortest_path_closure, tighten
 from .resample import improve_ring
@@ -209,6 +210,12 @@ def _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run, tic
     return path, labels, views, legplanner
 
 
+#: Bytes of the flat plan's Dijkstra from every terminal, per (terminal, node): a float64 distance, an int32 predecessor.
+FLAT_BYTES_PER_ENTRY = 12.0
+#: Bytes per terminal pair while its leg is smoothed (3.5 KB measured at the peak on the bridge, 322 B kept).
+FLAT_BYTES_PER_LEG = 3500.0
+
+
 def _flat(scene, zones, rngs, clock, solver, say):
     """One roadmap over the depot and every point, one closed tour."""
     n = scene.planner.intermediate_points
@@ -227,7 +234,10 @@ def _flat(scene, zones, rngs, clock, solver, say):
                             clock, anchor=0, fixed_samples=zone_samples, long_samples=gsamples,
                             long_radius=scene.planner.global_edge_radius)
     views = [RoadmapView("flat", rm.nodes, rm.edges, rm.n_terminals)]
-    t = time.perf_counter()
+    t, T, N = time.perf_counter(), rm.n_terminals, len(rm.nodes)
+    check_memory(FLAT_BYTES_PER_ENTRY * T * N + FLAT_BYTES_PER_LEG * T * (T - 1) / 2,
+                 f"the flat plan's paths between all {T} terminals ({N} roadmap nodes)",
+                 "the number of points, or plan hierarchically (without --flat)")
     closure = shortest_path_closure(rm)
     clock.add("paths", t)
     legs = smoothed_legs(scene, rm, clock, closure=closure)

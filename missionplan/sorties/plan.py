@@ -4,7 +4,10 @@
 ``vehicle.max_items``) need more than one sortie, computes the optimal split
 along the tour (:mod:`.split`) and the VRP warm-started from it (:mod:`.vrp`),
 keeps the better, and builds one :class:`~missionplan.mission.Mission` per
-sortie. Writing them is :func:`missionplan.sorties.files.write_sorties`.
+sortie. The VRP holds dense (1 + k) x (1 + k) matrices: when they would
+take more than :data:`VRP_MEMORY_SHARE` of the available memory (about
+8,000 points on a 24 GB machine) it is not run and the split is kept,
+which grows with the tour, not its square; ``choice["vrp_skipped"]`` says why. Writing them is :func:`missionplan.sorties.files.write_sorties`.
 """
 
 from __future__ import annotations
@@ -16,10 +19,17 @@ import numpy as np
 
 from ..mission import from_plan
 from ..mission.estimate import mission_item_count, path_flight_time
+from ..planning.nearpaths import available_memory
 from .split import DEPOT, split_sorties
 from .vrp import vrp_sorties
 
-__all__ = ["SortiePlan", "plan_sorties", "sortie_rows"]
+__all__ = ["SortiePlan", "plan_sorties", "sortie_rows", "VRP_BYTES_PER_ENTRY", "VRP_MEMORY_SHARE"]
+
+#: Bytes the VRP holds per (point, point) entry: the straight-line distances built from an (m, m, 3)
+#: difference (24 + 8), lengths, vertex counts, durations in s and ms, items (8 each), PyVRP's own copies.
+VRP_BYTES_PER_ENTRY = 96.0
+#: The VRP runs only when its matrices fit in this share of the available memory.
+VRP_MEMORY_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -51,8 +61,13 @@ def plan_sorties(p, scene=None) -> SortiePlan | None:
     split = split_sorties(p.path, p.path_point, scene, _batched_legs(p))
     if len(split) == 1:
         return None
-    vrp = vrp_sorties(p, split, seed=scene.planner.seed)
     split_total = float(sum(s.time for s in split))
+    skipped = _vrp_too_big(1 + len(scene.points))
+    if skipped:
+        choice = {"method": "split", "split_total_time": round(split_total, 1), "split_sorties": len(split),
+                  "vrp_skipped": skipped, "reason": _split_reason(p, scene)}
+        return SortiePlan(tuple(split), _missions(p, split), choice)
+    vrp = vrp_sorties(p, split, seed=scene.planner.seed)
     use_vrp = vrp.feasible and vrp.total < split_total
     best = tuple(vrp.sorties if use_vrp else split)
     choice = {
@@ -66,9 +81,22 @@ def plan_sorties(p, scene=None) -> SortiePlan | None:
         "saving_pct": round(100.0 * (split_total - vrp.total) / split_total, 2),
         "reason": _split_reason(p, scene),
     }
-    missions = tuple(from_plan(dataclasses.replace(p, path=s.path, path_point=s.path_point, order=s.order))
-                     for s in best)
-    return SortiePlan(best, missions, choice)
+    return SortiePlan(best, _missions(p, best), choice)
+
+
+def _missions(p, sorties) -> tuple:
+    return tuple(from_plan(dataclasses.replace(p, path=s.path, path_point=s.path_point, order=s.order))
+                 for s in sorties)
+
+
+def _vrp_too_big(m: int) -> str:
+    """Why the VRP's dense matrices for ``m`` nodes are not built ("" when they fit)."""
+    need = VRP_BYTES_PER_ENTRY * m * m
+    have = available_memory()
+    if need <= VRP_MEMORY_SHARE * have:
+        return ""
+    return (f"its {m} x {m} matrices would need about {need / 2**30:.1f} GB of the {have / 2**30:.1f} GB available; "
+            "the split along the tour is kept")
 
 
 def _batched_legs(p):
