@@ -46,6 +46,7 @@ class BoxFaces:
         rows = np.repeat(np.arange(len(A)), 6).reshape(len(A), 6)
         self.up[rows[sign > 0], axis[sign > 0]] = b[sign > 0]
         self.down[rows[sign < 0], axis[sign < 0]] = b[sign < 0]
+        self.up_axes, self.down_axes = np.ascontiguousarray(self.up.T), np.ascontiguousarray(self.down.T)
         # For the exact distances: corners and the 12 sides, in the polytopes' own order.
         self.lower = np.array([p.lower for p in boxes]).reshape(-1, 3)
         self.upper = np.array([p.upper for p in boxes]).reshape(-1, 3)
@@ -76,42 +77,42 @@ def box_faces(polytopes) -> tuple[np.ndarray, BoxFaces | None]:
 def _slab_hits(P, d, up, down, grow_up, grow_down) -> np.ndarray:
     """:func:`~missionplan.geometry.kernels.clip_hits` against the boxes ``up + grow_up``, ``down + grow_down``.
 
-    The same operations on the same numbers as the face form: for the
-    face ``+e_k``, ``P . a = P_k`` and ``d . a = d_k``; for ``-e_k`` they
-    are ``-P_k`` and ``-d_k`` (negation and products by +-1 are exact).
+    Arrays by axis, (3, m). The same numbers as the face form: for the face
+    ``+e_k``, ``P . a = P_k`` and ``d . a = d_k``, so its ``num`` is ``b``
+    below; for ``-e_k`` they are ``-P_k`` and ``-d_k``, so its ``num`` is
+    ``-a`` and its ``t`` is ``a / d_k`` (negation is exact and rounding is
+    symmetric, so every value and comparison is bit for bit the same).
     """
-    lo = np.zeros(len(P))
-    hi = np.ones(len(P))
-    out = np.zeros(len(P), bool)
+    lo = np.zeros(P.shape[1])
+    hi = np.ones(P.shape[1])
+    out = np.zeros(P.shape[1], bool)
     for k in range(3):
-        pk, dk = P[:, k], d[:, k]
-        n_up = (up[:, k] + grow_up[k]) - pk
-        n_down = (down[:, k] + grow_down[k]) - (-pk)
+        pk, dk = P[k], d[k]
+        b = (up[k] + grow_up[k]) - pk
+        a = -(down[k] + grow_down[k]) - pk
         with np.errstate(divide="ignore", invalid="ignore"):
-            t_up = n_up / dk
-            t_down = n_down / (-dk)
-        pos, neg = dk > TOL, dk < -TOL
-        hi = np.minimum(hi, np.where(pos, t_up, np.where(neg, t_down, np.inf)))
-        lo = np.maximum(lo, np.where(neg, t_up, np.where(pos, t_down, -np.inf)))
+            t_down, t_up = a / dk, b / dk
+        pos = dk > TOL
         flat = np.abs(dk) <= TOL
-        out |= flat & ((n_up < 0) | (n_down < 0))
+        lo = np.maximum(lo, np.where(flat, -np.inf, np.where(pos, t_down, t_up)))
+        hi = np.minimum(hi, np.where(flat, np.inf, np.where(pos, t_up, t_down)))
+        out |= flat & ((b < 0) | (a > 0))
     return (lo <= hi) & ~out
 
 
-def _pairs_undecided(P, Q, faces: BoxFaces, k, clearance: float):
-    """For pairs (segment P[i]-Q[i], box k[i]): not clear for sure, and still to measure exactly."""
-    up, down = faces.up[k], faces.down[k]
-    d = Q - P
+def _pairs_undecided(P, d, faces: BoxFaces, k, clearance: float):
+    """For pairs (segment from P[:, i] along d[:, i], by axis, and box k[i]): not clear for sure, still to measure."""
+    up, down = faces.up_axes[:, k], faces.down_axes[:, k]
     c3, zero = (clearance,) * 3, (0.0,) * 3
     todo = np.flatnonzero(_slab_hits(P, d, up, down, c3, c3))
-    P, d, up, down = P[todo], d[todo], up[todo], down[todo]
+    P, d, up, down = P[:, todo], d[:, todo], up[:, todo], down[:, todo]
     hit = _slab_hits(P, d, up, down, zero, zero)
     grown = clearance - SURE
     if grown > 0:
         for ax in range(3):
             g = tuple(grown if j == ax else 0.0 for j in range(3))
             left = np.flatnonzero(~hit)
-            hit[left] = _slab_hits(P[left], d[left], up[left], down[left], g, g)
+            hit[left] = _slab_hits(P[:, left], d[:, left], up[:, left], down[:, left], g, g)
     blocked = np.zeros(len(k), bool)
     blocked[todo[hit]] = True
     undecided = np.zeros(len(k), bool)
@@ -145,7 +146,9 @@ def _distance(P: np.ndarray, Q: np.ndarray, faces: BoxFaces, k: np.ndarray, reac
 def boxes_clear(P: np.ndarray, Q: np.ndarray, seg: np.ndarray, box: np.ndarray, faces: BoxFaces,
                 clearance: float) -> np.ndarray:
     """Whether each pair (segment ``seg[i]``, plain box ``box[i]``) keeps ``clearance`` (exact), in blocks."""
-    blocked, undecided = in_blocks(lambda s, k: _pairs_undecided(P[s], Q[s], faces, k, clearance), 16, seg, box)
+    P_axes, d_axes = np.ascontiguousarray(P.T), np.ascontiguousarray((Q - P).T)
+    blocked, undecided = in_blocks(lambda s, k: _pairs_undecided(P_axes[:, s], d_axes[:, s], faces, k, clearance), 16,
+                                   seg, box)
     ok = ~blocked
     rest = np.flatnonzero(undecided)
     if len(rest):
