@@ -84,10 +84,9 @@ def deferred():
 
 def _unraisable(hook):
     def quiet(unraisable):
-        if isinstance(unraisable.exc_value, KeyboardInterrupt):
-            _state["received"] = True  # Python cannot raise it here; it is recorded, nothing is written after it
-            return
-        hook(unraisable)
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and _state["received"]:
+            return  # ours, already recorded (nothing is written after it); Python cannot raise it here
+        hook(unraisable)  # anyone else's (Python's own handler while it was in place): as Python would
 
     return quiet
 

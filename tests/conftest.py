@@ -55,3 +55,19 @@ def gas_station_scene() -> Scene:
 def tiny_scene() -> Scene:
     """The tiny test scene: one 2 x 2 x 3 m block, four points, small planner counts."""
     return load_scene(SCENES / "tiny.yaml")
+
+
+@pytest.fixture(autouse=True)
+def _no_interrupt_left_recorded():
+    """A test that leaves a Ctrl-C recorded (missionplan._interrupt) fails, and the record is cleared.
+
+    Importing the command line installs its SIGINT handler in this process;
+    once it has recorded an interrupt, every later atomic write refuses with
+    KeyboardInterrupt, which stops the whole pytest session (seen once in CI).
+    """
+    from missionplan import _interrupt
+
+    yield
+    if _interrupt._state["received"]:
+        _interrupt._state.update(received=False, reported=False)
+        pytest.fail("the test left a Ctrl-C recorded in missionplan._interrupt", pytrace=False)

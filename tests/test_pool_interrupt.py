@@ -27,6 +27,13 @@ from missionplan.planning import parallel
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+@pytest.fixture(autouse=True)
+def _own_state(monkeypatch):
+    """Each test records into its own state and its own unraisable hook; this process's stay as they were."""
+    monkeypatch.setattr(_interrupt, "_state", {"received": False, "reported": False})
+    monkeypatch.setattr(sys, "unraisablehook", sys.unraisablehook)
+
+
 def _nap(scene, x):
     time.sleep(0.02)
     return x
@@ -72,8 +79,6 @@ def test_no_worker_outlives_an_interrupt_library_handler():
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX timers and signals")
 def test_no_worker_outlives_an_interrupt_cli_handler(monkeypatch):
     """The command line's handler (records the interrupt): the same, and received() says it came."""
-    monkeypatch.setattr(_interrupt, "_state", {"received": False, "reported": False})
-    monkeypatch.setattr(sys, "unraisablehook", sys.unraisablehook)
     old = signal.signal(signal.SIGINT, signal.default_int_handler)
     _interrupt.install()
     try:
@@ -178,3 +183,19 @@ def test_an_interrupt_python_can_only_ignore_is_silent_and_recorded():
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "received True"
     assert done.stderr == ""
+
+
+def test_someone_elses_interrupt_in_a_del_is_not_recorded():
+    """With Python's own handler in place, a KeyboardInterrupt Python ignores is not ours: not recorded, hook as usual."""
+    seen = []
+    hook = _interrupt._unraisable(seen.append)
+
+    class Unraisable:
+        exc_value = KeyboardInterrupt()
+
+    hook(Unraisable())
+    assert not _interrupt.received() and len(seen) == 1
+    _interrupt._state["received"] = True  # our handler ran: the same is quiet
+    hook(Unraisable())
+    assert len(seen) == 1
+    _interrupt._state["received"] = False
