@@ -89,6 +89,29 @@ def test_stand_in_lengths_never_exceed_the_roadmap(monkeypatch):
         assert np.isclose(np.linalg.norm(np.diff(pts[c], axis=0), axis=1).sum(), full[x, y])
 
 
+@pytest.mark.parametrize("limit", [4.0, 9.0, 25.0])
+def test_local_searches_give_the_same_lengths_bit_for_bit(limit, monkeypatch):
+    """near_closure on the nodes within the limit of each chunk's sources equals the search over the whole roadmap,
+    exactly (entries and values), and an independent full Dijkstra where it is within the limit."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from missionplan.planning.roadmap import build_roadmap
+
+    rng = np.random.default_rng(7)
+    pts = rng.uniform(0, 40, (900, 3))
+    scene = parse_scene(_grid(2, 1, 3))
+    rm = build_roadmap("t", pts[:120], pts[120:], 6.0, scene.obstacle_set, 0.0)
+    monkeypatch.setattr(nearpaths, "CHUNK_BYTES", 8 * len(pts) * 16)  # chunks of 16 sources
+    whole = nearpaths.near_closure(rm.graph, np.arange(120), pts[:120], limit).near
+    local = nearpaths.near_closure(rm.graph, np.arange(120), pts[:120], limit, nodes=rm.nodes).near
+    assert whole.nnz > 0 and (whole != local).nnz == 0
+    assert np.array_equal(whole.toarray(), local.toarray())
+    full = dijkstra(rm.graph, directed=False, indices=np.arange(120))[:, :120]
+    got = local.toarray()
+    inside = (full <= limit) & ~np.eye(120, dtype=bool)
+    assert np.allclose(got[inside] - 1.0, full[inside], rtol=0, atol=1e-9)
+
+
 def test_memory_estimate_fails_before_allocating(monkeypatch):
     import missionplan.planning.hierarchy as hierarchy
 

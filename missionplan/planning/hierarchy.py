@@ -199,7 +199,7 @@ def _near(scene, grm, units):
         entries = float(len(sources)) * len(points)
     check_memory(40.0 * entries + 3 * CHUNK_BYTES, "the global roadmap's shortest paths",
                  "planner.global_edge_radius (or the number of points)")
-    return near_closure(grm.graph, np.arange(grm.n_terminals), points, limit, sources=sources)
+    return near_closure(grm.graph, np.arange(grm.n_terminals), points, limit, sources=sources, nodes=grm.nodes)
 
 
 

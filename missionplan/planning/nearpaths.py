@@ -106,29 +106,64 @@ class NearClosure:
         return out
 
 
-def near_closure(graph, terminals, points, limit: float, sources=None, on_chunk=None) -> NearClosure:
+def near_closure(graph, terminals, points, limit: float, sources=None, on_chunk=None, nodes=None) -> NearClosure:
     """Dijkstra from ``sources`` (default every terminal), ``limit`` metres, in chunks.
 
-    ``on_chunk(done, total)`` is called after each chunk (progress).
+    ``on_chunk(done, total)`` is called after each chunk (progress). With
+    ``nodes`` (every node's position; edge weights are segment lengths) and
+    a finite ``limit``, each chunk searches only the nodes within ``limit``
+    of its sources in a straight line: a path no longer than ``limit``
+    never leaves that ball, so the distances are the same, bit for bit
+    (each is the same minimum over the same neighbours), but the search
+    and its output no longer span the whole roadmap (at 57,600 points the
+    dense rows, sources x all nodes, were most of this step).
     """
     terminals = np.asarray(terminals, int)
     t = len(terminals)
     src = np.arange(t) if sources is None else np.unique(np.asarray(sources, int))
     n = graph.shape[0]
     step = max(1, CHUNK_BYTES // (8 * n))
+    local = _Local(graph, terminals, nodes, limit) if nodes is not None and np.isfinite(limit) else None
     rows, cols, vals = [], [], []
     for c in range(0, len(src), step):
         part = src[c : c + step]
-        d = dijkstra(graph, directed=True, indices=terminals[part], limit=limit)[:, terminals]
+        if local is None:
+            d, which = dijkstra(graph, directed=True, indices=terminals[part], limit=limit)[:, terminals], None
+        else:
+            d, which = local.search(part)  # columns: the terminals in the ball, ascending
         r, k = np.nonzero(np.isfinite(d))
         rows.append(part[r].astype(np.int32))
-        cols.append(k.astype(np.int32))
+        cols.append((k if which is None else which[k]).astype(np.int32))
         vals.append(d[r, k] + 1.0)
         if on_chunk is not None:
             on_chunk(min(c + step, len(src)), len(src))
     near = csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(t, t))
     near = near.maximum(near.T).tocsr()
     return NearClosure(terminals=terminals, points=np.asarray(points, float), limit=float(limit), near=near, graph=graph)
+
+
+class _Local:
+    """Dijkstra from some terminals on the roadmap's nodes within ``limit`` of them (a k-d tree of the nodes)."""
+
+    def __init__(self, graph, terminals, nodes, limit: float):
+        from scipy.spatial import cKDTree  # noqa: PLC0415 - scipy.spatial, only for the local searches
+
+        self.graph, self.terminals, self.limit = graph, terminals, float(limit)
+        self.nodes = np.asarray(nodes, float)
+        self.tree = cKDTree(self.nodes)
+        self.slot = np.full(graph.shape[0], -1)  # node -> terminal index (-1: not a terminal)
+        self.slot[terminals] = np.arange(len(terminals))
+        self.reach = self.limit * (1 + 1e-9) + 1e-9  # a hair wider: rounding never drops a node
+
+    def search(self, part) -> tuple[np.ndarray, np.ndarray]:
+        """(distances (len(part), m) to the m terminals in the ball, those terminals' indices)."""
+        balls = self.tree.query_ball_point(self.nodes[self.terminals[part]], self.reach, return_sorted=False)
+        idx = np.unique(np.concatenate([np.asarray(b, np.int64) for b in balls]))
+        sub = self.graph[idx][:, idx]
+        at = np.searchsorted(idx, self.terminals[part])
+        d = dijkstra(sub, directed=True, indices=at, limit=self.limit)
+        keep = np.flatnonzero(self.slot[idx] >= 0)
+        return d[:, keep], self.slot[idx[keep]]
 
 
 def available_memory() -> float:
