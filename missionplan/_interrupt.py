@@ -54,8 +54,9 @@ def _on_sigint(signum, frame):
 def deferred():
     """Inside, a Ctrl-C is held back and raised when the block ends (main thread only; nests).
 
-    Works with or without :func:`install`; a SIGINT handler someone else set
-    (or SIG_IGN) stays theirs. An exception already leaving the block wins.
+    A second Ctrl-C inside the block is raised at once. Works with or
+    without :func:`install`; a SIGINT handler someone else set (or SIG_IGN)
+    stays theirs. An exception already leaving the block wins.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -70,6 +71,8 @@ def deferred():
         if old is _on_sigint:
             _state["received"] = True
         pending.append(signum)
+        if len(pending) > 1:  # a second Ctrl-C: the user insists (a stop that hangs must not trap them)
+            raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, hold)
     try:

@@ -199,3 +199,18 @@ def test_someone_elses_interrupt_in_a_del_is_not_recorded():
     hook(Unraisable())
     assert len(seen) == 1
     _interrupt._state["received"] = False
+
+
+def test_a_second_interrupt_is_not_held(python_handler):
+    """Ctrl-C twice inside a deferred block (a stop that hangs): the second is raised at once."""
+    steps = []
+    with pytest.raises(KeyboardInterrupt):
+        with _interrupt.deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)
+            steps.append("held")
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)
+            steps.append("never")
+    assert steps == ["held"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
