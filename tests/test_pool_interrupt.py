@@ -67,6 +67,9 @@ def _interrupted_runs(count: int, seed: int) -> list[float]:
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX timers and signals")
+# With Python's own handler a random interrupt may land in one of multiprocessing's finalizers, which Python
+# can only report as "ignored" (pytest turns that into a warning): expected here, and not what is tested.
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_no_worker_outlives_an_interrupt_library_handler():
     """Python's own SIGINT handler (the library used in-process): before the fix 29 of 300 left workers."""
     old = signal.signal(signal.SIGINT, signal.default_int_handler)  # importing the CLI (other tests) installs its own
