@@ -15,7 +15,7 @@ class PlanReport:
     """Numbers of one build; ``summary()`` for people, ``as_dict()`` for tools.
 
     Lengths in metres, times in seconds. ``lower_bound`` is proven (no
-    mission through these points is shorter; ``bound_method`` says how) and
+    mission through these points that keeps the clearance is shorter; ``bound_method`` says how) and
     ``ratio`` is ``tour_length / lower_bound``; ``euclidean_tour`` is LKH's
     straight-line tour, a good obstacle-free tour but not a bound. ``sorties`` (one dict per sortie:
     ``points``, ``length``, ``time``, ``items``, ``reason``, ``file``) and
