@@ -9,7 +9,9 @@ a convex obstacle the straight line would pass too near
 keeps the clearance), so the LP prices its near pairs with that length
 instead (the bridge: 1.009 of the plan instead of 1.012; the gas station
 1.054 instead of 1.099; pylon fields of 3,600 points 1.014 instead of
-1.019); the certificate below holds for any pair lengths no leg undercuts. Its value is not known (that is a TSP); a *bound* on it is.
+1.019); the certificate below holds for any pair lengths no leg undercuts.
+
+The optimal tour's value is not known (that is a TSP); a *bound* on it is.
 For penalties ``pi`` on the nodes, a tour's length equals its length under
 ``d(i, j) + pi[i] + pi[j]`` minus ``2 sum(pi)``, and a tour is a 1-tree
 (a spanning tree of nodes 1..n-1 plus two edges of node 0), so

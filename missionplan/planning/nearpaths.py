@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
 
 from ..errors import MemoryLimitError
 from .paths import walk_predecessors
@@ -146,8 +147,6 @@ class _Local:
     """Dijkstra from some terminals on the roadmap's nodes within ``limit`` of them (a k-d tree of the nodes)."""
 
     def __init__(self, graph, terminals, nodes, limit: float):
-        from scipy.spatial import cKDTree  # noqa: PLC0415 - scipy.spatial, only for the local searches
-
         self.graph, self.terminals, self.limit = graph, terminals, float(limit)
         self.nodes = np.asarray(nodes, float)
         self.tree = cKDTree(self.nodes)

@@ -7,7 +7,8 @@ keeps the better, and builds one :class:`~missionplan.mission.Mission` per
 sortie. The VRP holds dense (1 + k) x (1 + k) matrices: when they would
 take more than :data:`VRP_MEMORY_SHARE` of the available memory (about
 8,000 points on a 24 GB machine) it is not run and the split is kept,
-which grows with the tour, not its square; ``choice["vrp_skipped"]`` says why. Writing them is :func:`missionplan.sorties.files.write_sorties`.
+which grows with the tour, not its square; ``choice["vrp_skipped"]`` says
+why. Writing them is :func:`missionplan.sorties.files.write_sorties`.
 """
 
 from __future__ import annotations
