@@ -22,10 +22,27 @@ __all__ = [
 ]
 
 
+def _rebuilt(cls, args: tuple, state: dict) -> Exception:
+    """An error as pickled by :meth:`MissionPlanError.__reduce__`, without calling its ``__init__``."""
+    error = cls.__new__(cls)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
+
+
 class MissionPlanError(Exception):
-    """Base of every error missionplan raises on purpose."""
+    """Base of every error missionplan raises on purpose.
+
+    Errors cross process boundaries (zones planned by worker processes or a
+    Dask cluster): they pickle with their message and fields, whatever their
+    ``__init__`` takes. Python's default would call ``cls(message)``, which
+    fails for the errors below and left a worker pool waiting for ever.
+    """
 
     exit_code = 1
+
+    def __reduce__(self):
+        return _rebuilt, (type(self), self.args, dict(self.__dict__))
 
 
 class SceneError(MissionPlanError, ValueError):

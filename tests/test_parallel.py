@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from missionplan import examples
-from missionplan.errors import MemoryLimitError
+from missionplan.errors import CoverageError, MemoryLimitError, SafetyError, SceneError, UnreachableError
 from missionplan.export import write_qgc_plan
 from missionplan.mission import from_plan
 from missionplan.planning import nearpaths
@@ -218,3 +218,31 @@ def test_flat_plan_checks_its_all_pairs_memory(monkeypatch, tmp_path):
     assert not out.exists()
     monkeypatch.setattr(nearpaths, "available_memory", lambda: 64 * 2**30)  # enough: the same scene plans
     assert plan(parse_scene(raw), method="flat").length > 0
+
+
+def _unreachable_zone(scene, k):
+    raise UnreachableError([f"p{k}"], "planner.intermediate_points", "zone")
+
+
+@pytest.mark.timeout(60)
+def test_a_zone_error_in_a_worker_reaches_the_caller():
+    """A typed error raised in a worker process is raised in the caller, with its fields (before: the pool hung)."""
+    from missionplan.planning.parallel import zone_runner
+
+    with pytest.raises(UnreachableError, match="unreachable: p") as info:
+        zone_runner(2)(_unreachable_zone, None, [(1,), (2,)])
+    assert info.value.knob == "planner.intermediate_points" and info.value.exit_code == 1
+
+
+@pytest.mark.parametrize("error", [
+    UnreachableError(["a", "b"], "planner.x", "detail"),
+    MemoryLimitError("the step", 3e9, 1e9, "planner.y"),
+    SceneError("obstacles[2].box", "must be below max", [1, 2]),
+    CoverageError("goal not reached", ["pylon:north"]),
+    SafetyError("too near"),
+], ids=lambda e: type(e).__name__)
+def test_errors_pickle_with_their_fields(error):
+    import pickle
+
+    back = pickle.loads(pickle.dumps(error))
+    assert type(back) is type(error) and str(back) == str(error) and vars(back) == vars(error)
