@@ -1,9 +1,11 @@
-"""Commands load lazily: ``--help`` lists them from :data:`missionplan.cli.app.COMMANDS` without importing them."""
+"""Commands load lazily: ``--help`` lists them from :data:`missionplan.cli.app.COMMANDS` without importing them,
+and ``build`` imports only the stacks it uses."""
 
 from __future__ import annotations
 
 import importlib
 import inspect
+import json
 import os
 import subprocess
 import sys
@@ -19,14 +21,18 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # Imports a fresh interpreter made, printed one a line after the command ran (SystemExit caught).
 _RUN = r"""
-import sys
+import os, sys
 from missionplan.cli import main
 sys.argv = ["missionplan", *sys.argv[1:]]
 try:
     main()
 except SystemExit:
     pass
-sys.stderr.write("\n".join(sorted(sys.modules)))
+modules = "\n".join(sorted(sys.modules))
+if os.environ.get("MODULES_TO"):  # a file, so that stdout and stderr are the command's own
+    open(os.environ["MODULES_TO"], "w").write(modules)
+else:
+    sys.stderr.write(modules)
 """
 
 
@@ -82,3 +88,33 @@ def test_an_unknown_command_is_one_line_exit_2():
     r = CliRunner().invoke(app, ["bogus"])
     assert r.exit_code == 2
     assert "No such command" in r.output
+
+
+# The tiny scene with its block given as halfspaces: the build runs both kinds of LP (the polytope's
+# Chebyshev centre and boundedness, the tour bound's subtour LP).
+_HALFSPACE_BLOCK = """
+    halfspaces:
+      A: [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]]
+      b: [2.0, 0.0, 2.0, 0.0, 3.0, 0.0]
+"""
+
+# Stacks ``build`` must not import: scipy.optimize (HiGHS comes from highspy) and the optional/heavy ones.
+_NOT_IN_BUILD = {"scipy.optimize", "plotly", "matplotlib", "mavsdk", "numba", "pyvrp", "trimesh", "coacd", "dask"}
+
+
+def test_build_imports_no_stack_it_does_not_use_and_highs_prints_nothing(tmp_path):
+    text = (ROOT / "tests" / "data" / "scenes" / "tiny.yaml").read_text()
+    box = "    box: {min: [0.0, 0.0, 0.0], max: [2.0, 2.0, 3.0]}\n"
+    assert box in text
+    scene = tmp_path / "halfspace.yaml"
+    scene.write_text(text.replace(box, _HALFSPACE_BLOCK.lstrip("\n")))
+    listing = tmp_path / "modules.txt"
+    out = subprocess.run([sys.executable, "-c", _RUN, "build", str(scene), "-o", str(tmp_path / "t.plan"), "--quiet",
+                          "--json"], capture_output=True, text=True, check=True,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT), MODULES_TO=str(listing)))
+    report = json.loads(out.stdout)  # stdout is one JSON object: no HiGHS banner or log in it
+    assert out.stderr == ""
+    assert report["lower_bound"] > 0 and report["bound_method"].startswith("held-karp")
+    mods = set(listing.read_text().split())
+    assert {"missionplan.cli.build", "missionplan.geometry.polytope", "missionplan.planning.subtour"} <= mods
+    assert not _NOT_IN_BUILD & mods, _NOT_IN_BUILD & mods

@@ -34,9 +34,9 @@ import weakref
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError, cKDTree
 
+from ..lp import OPTIMAL, UNBOUNDED, solve_dense
 from .kernels import PAIR_BUDGET, clip_hits, in_blocks, point_segment, segment_segment_distance, step_for
 from .nearsurface import near_point_distance, near_segment_distance
 
@@ -162,20 +162,20 @@ def from_halfspaces(A, b) -> Polytope:
     # Chebyshev centre: the largest ball inside; radius > 0 means volume.
     c = np.zeros(4)
     c[3] = -1.0
-    res = linprog(c, A_ub=np.c_[An, np.ones(len(An))], b_ub=bn, bounds=[(None, None)] * 3 + [(0, None)])
-    if res.status == 3:
+    free = np.full(3, np.inf)
+    status, x = solve_dense(c, np.c_[An, np.ones(len(An))], bn, np.r_[-free, 0.0], np.r_[free, np.inf])
+    if status == UNBOUNDED:
         raise ValueError("halfspaces are unbounded")
-    if res.status != 0 or res.x[3] <= 1e-9:
+    if status != OPTIMAL or x[3] <= 1e-9:
         raise ValueError("halfspaces are empty (no volume)")
     # Bounded iff every direction is bounded: check +-x, +-y, +-z.
     for axis in range(3):
         for sign in (1.0, -1.0):
             obj = np.zeros(3)
             obj[axis] = -sign
-            r = linprog(obj, A_ub=An, b_ub=bn, bounds=[(None, None)] * 3)
-            if r.status == 3:
+            if solve_dense(obj, An, bn, -free, free)[0] == UNBOUNDED:
                 raise ValueError("halfspaces are unbounded")
-    hs = HalfspaceIntersection(np.c_[An, -bn], res.x[:3])
+    hs = HalfspaceIntersection(np.c_[An, -bn], x[:3])
     return from_vertices(hs.intersections)
 
 

@@ -27,11 +27,11 @@ so it is a proven lower bound on every closed tour.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize._highspy import _core  # scipy's own HiGHS binding: the LP grows and re-solves warm
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from ..lp import Highs
 from .layers import Layers, positive_pairs
 from .subtour import solve_highs
 
@@ -238,8 +238,7 @@ class _SparseLP:
         self.offsets: list[int] = []
         self.edges = np.zeros((0, 2), np.int64)
         self.keys = np.zeros(0, np.int64)
-        self.h = _core._Highs()
-        self.h.setOptionValue("output_flag", False)
+        self.h = Highs()  # silent; the LP grows and re-solves from its last basis
         n = self.n
         self.h.addRows(n, np.full(n, 2.0), np.full(n, 2.0), 0, np.zeros(n, np.int32), np.zeros(0, np.int32),
                        np.zeros(0))

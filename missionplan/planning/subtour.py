@@ -29,9 +29,10 @@ LP's duals over all pairs: a proven bound whatever the LP missed.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize._highspy import _core  # scipy's own HiGHS binding: the LP grows and re-solves warm
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
+
+from ..lp import OPTIMAL, Highs
 
 __all__ = ["subtour_bound", "certificate", "NEIGHBOURS", "MAX_ROUNDS"]
 
@@ -99,8 +100,7 @@ class _LP:
         self.D, self.n = D, len(D)
         self.edges = np.zeros((0, 2), int)
         self.cuts: list = []
-        self.h = _core._Highs()
-        self.h.setOptionValue("output_flag", False)
+        self.h = Highs()  # silent; the LP grows and re-solves from its last basis
         self.h.addRows(self.n, np.full(self.n, 2.0), np.full(self.n, 2.0), 0, np.zeros(self.n, np.int32),
                        np.zeros(0, np.int32), np.zeros(0))
         self.add_edges(edges)
@@ -137,7 +137,7 @@ class _LP:
 def solve_highs(h, n: int, what: str):
     """Run HiGHS from its last basis: (column values, first ``n`` row duals, the other row duals)."""
     h.run()
-    if h.getModelStatus() != _core.HighsModelStatus.kOptimal:  # the tour's edges keep it feasible
+    if h.getModelStatus() != OPTIMAL:  # the tour's edges keep it feasible
         raise RuntimeError(f"{what}: {h.getModelStatus()}")
     sol = h.getSolution()
     dual = np.asarray(sol.row_dual)
