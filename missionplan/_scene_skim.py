@@ -77,7 +77,7 @@ class Skimmer:
         self._file = Path(path).open("rb")
         try:
             self._map = mmap.mmap(self._file.fileno(), 0, access=mmap.ACCESS_READ)
-        except ValueError:  # an empty file
+        except (ValueError, OSError):  # an empty file; a pipe (/dev/stdin, a shell's <(...)) cannot be mapped
             self._map = None
         self._ascii_to = 0  # the bytes before this offset are known to be ASCII
 

@@ -110,3 +110,19 @@ def test_workers_give_the_same_bytes_and_quiet_json_is_clean(tmp_path):
     assert r.exit_code == 0, r.output + r.stderr
     assert a.read_bytes() == b.read_bytes()
     assert json.loads(r.stdout)["tour_length"] > 0  # stdout is exactly one JSON object
+
+
+def test_build_reads_a_scene_from_a_pipe(tmp_path):
+    """``missionplan build /dev/stdin`` fed by a pipe (a generator, a shell's <(...)): before, mmap failed with a traceback."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "piped.plan"
+    proc = subprocess.run([sys.executable, "-m", "missionplan", "build", "/dev/stdin", "-o", str(out), "--quiet"],
+                          input=TINY.read_bytes(), capture_output=True, cwd=tmp_path,
+                          env=dict(os.environ, PYTHONPATH=str(_ROOT)))
+    assert proc.returncode == 0, proc.stderr.decode()[-2000:]
+    assert out.is_file() and b"Traceback" not in proc.stderr
+    r = _build(TINY, "-o", tmp_path / "direct.plan")
+    assert r.exit_code == 0 and (tmp_path / "direct.plan").read_bytes() == out.read_bytes()
