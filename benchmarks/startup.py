@@ -2,9 +2,12 @@
 
 Each command runs ``--repeat`` times in a fresh interpreter; wall and CPU
 seconds (user + system of the child) are reported as medians. The
-in-process planning of the bridge (180 points) runs ``--plans`` plans in
-each of ``--repeat`` fresh interpreters after one warm-up plan; its row is
-the median over all of them, wall and CPU (``time.process_time``), and the
+in-process planning of the bridge (180 points), ``plan(scene, workers=W)``
+for each W of ``--workers`` (1: every stage in turn in this process; 2:
+the zones and the bound in forked processes beside the global roadmap),
+runs ``--plans`` plans in each of ``--repeat`` fresh interpreters after one
+warm-up plan; its row is the median over all of them, wall and CPU (this
+process's ``time.process_time`` plus its finished children's), and the
 rows below it are the medians of the plan's own phase timings
 (``Plan.timings``: wall seconds of graph, paths, tsp and bound) with the
 tour length, which must not change with speed work. A last column names
@@ -15,7 +18,7 @@ guide then), and writes ``benchmarks/results/startup.csv``.
 
 Usage::
 
-    python benchmarks/startup.py [--repeat 5] [--plans 5] [--code OTHER_CHECKOUT] [--csv PATH]
+    python benchmarks/startup.py [--repeat 5] [--plans 5] [--workers 1 2] [--code OTHER_CHECKOUT] [--csv PATH]
 
 ``--code`` runs another checkout's missionplan (its scene too), for a
 before/after comparison on one machine within minutes.
@@ -39,15 +42,20 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).resolve().parent / "results"
 
 _IN_PROCESS = r"""
-import json, sys, time
+import json, resource, sys, time
 from missionplan import load_scene
 from missionplan.planning import plan
+def children():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+workers = int(sys.argv[3])
 scene = load_scene(sys.argv[1])
-plan(scene)  # warm-up: LKH, first imports and first calls
+plan(scene, workers=workers)  # warm-up: LKH, first imports and first calls
 for _ in range(int(sys.argv[2])):
-    t0, c0 = time.perf_counter(), time.process_time()
-    p = plan(load_scene(sys.argv[1]))
-    print(json.dumps({"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0, "length": p.length,
+    t0, c0, k0 = time.perf_counter(), time.process_time(), children()
+    p = plan(load_scene(sys.argv[1]), workers=workers)
+    cpu = time.process_time() - c0 + children() - k0
+    print(json.dumps({"wall": time.perf_counter() - t0, "cpu": cpu, "length": p.length,
                       **{k: p.timings.get(k, 0.0) for k in ("graph", "paths", "tsp", "bound")}}))
 """
 
@@ -83,11 +91,28 @@ def _timed(cmd, code: Path) -> tuple[float, float]:
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
+def _in_process(code: Path, bridge: str, repeat: int, n_plans: int, workers: int) -> list[dict]:
+    """The rows of ``plan(bridge, workers=...)``: medians of ``repeat`` x ``n_plans`` plans, then its phases."""
+    plans = []
+    for _ in range(repeat):
+        out = subprocess.run([sys.executable, "-c", _IN_PROCESS, bridge, str(n_plans), str(workers)], check=True,
+                             capture_output=True, text=True, cwd=code, env=dict(os.environ, PYTHONPATH=str(code)))
+        plans += [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
+    rows = [{"case": f"plan(bridge) workers={workers}", "wall_s": statistics.median(r["wall"] for r in plans),
+             "cpu_s": statistics.median(r["cpu"] for r in plans), "heavy_imports": f"tour {plans[-1]['length']:.4f} m"}]
+    for phase in PHASES:
+        rows.append({"case": f"  plan phase {phase} (wall)", "wall_s": statistics.median(r[phase] for r in plans),
+                     "cpu_s": float("nan"), "heavy_imports": ""})
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--plans", type=int, default=5, help="timed in-process plans per fresh interpreter")
     ap.add_argument("--code", type=Path, default=ROOT, help="the checkout whose missionplan runs (default: this one)")
+    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2],
+                    help="plan(bridge, workers=W) rows (1: in turn in one process; 2: stages beside each other)")
     ap.add_argument("--csv", type=Path, default=RESULTS / "startup.csv")
     args = ap.parse_args(argv)
     code = args.code.resolve()
@@ -103,17 +128,8 @@ def main(argv=None) -> int:
             runs = [_timed([sys.executable, "-m", "missionplan", *cli], code) for _ in range(args.repeat)]
             rows.append({"case": name, "wall_s": statistics.median(r[0] for r in runs),
                          "cpu_s": statistics.median(r[1] for r in runs), "heavy_imports": _heavy(cli, code)})
-    plans = []
-    for _ in range(args.repeat):
-        out = subprocess.run([sys.executable, "-c", _IN_PROCESS, bridge, str(args.plans)], check=True,
-                             capture_output=True, text=True, cwd=code, env=dict(os.environ, PYTHONPATH=str(code)))
-        plans += [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
-    length = f"tour {plans[-1]['length']:.4f} m"
-    rows.append({"case": "plan(bridge) in-process", "wall_s": statistics.median(r["wall"] for r in plans),
-                 "cpu_s": statistics.median(r["cpu"] for r in plans), "heavy_imports": length})
-    for phase in PHASES:
-        rows.append({"case": f"  plan phase {phase} (wall)", "wall_s": statistics.median(r[phase] for r in plans),
-                     "cpu_s": float("nan"), "heavy_imports": ""})
+    for workers in args.workers:
+        rows += _in_process(code, bridge, args.repeat, args.plans, workers)
     print(f"{'case':>28}  {'wall s':>7}  {'cpu s':>7}  heavy stacks imported / tour")
     for r in rows:
         print(f"{r['case']:>28}  {r['wall_s']:7.3f}  {r['cpu_s']:7.3f}  {r['heavy_imports']}")

@@ -246,3 +246,49 @@ def test_errors_pickle_with_their_fields(error):
 
     back = pickle.loads(pickle.dumps(error))
     assert type(back) is type(error) and str(back) == str(error) and vars(back) == vars(error)
+
+
+def test_small_scenes_overlap_their_stages_in_forked_processes():
+    from missionplan.planning.parallel import PARALLEL_FROM, background
+
+    assert background(2, None, 36).forked  # zones and bound beside the global roadmap
+    assert not background(1, None, 36).forked  # in-process, in turn
+    assert not background(2, None, PARALLEL_FROM).forked  # large: the zones' worker pool instead
+    assert not background(2, "tcp://nowhere:8786", 36).forked
+
+
+def _dies(code):
+    os._exit(code)
+
+
+@pytest.mark.timeout(60)
+def test_a_forked_job_raises_its_error_or_says_it_died():
+    from missionplan.errors import MissionPlanError
+    from missionplan.planning.parallel import Background
+
+    with Background(True) as beside:
+        job = beside.submit(_unreachable_zone, None, 7)
+        with pytest.raises(UnreachableError, match="p7"):
+            job.result()
+        with pytest.raises(MissionPlanError, match="exit status 3"):
+            beside.submit(_dies, 3).result()
+        assert beside.submit(divmod, 17, 5).result() == (3, 2)
+
+
+@pytest.fixture(scope="module")
+def slow_bridge(tmp_path_factory):
+    """The bridge with denser roadmaps: a small scene (forked stages) that plans for a few seconds."""
+    raw = yaml.safe_load(open(os.path.join(ROOT, "missions", "bridge.yaml")))
+    raw["planner"].update(intermediate_points=4000, global_intermediate_points=6000)
+    scene = tmp_path_factory.mktemp("slow") / "bridge.yaml"
+    scene.write_text(yaml.safe_dump(raw))
+    return scene
+
+
+@pytest.mark.parametrize("delay", [1.5, 2.5])
+def test_ctrl_c_while_small_scene_stages_run_forked(tmp_path, slow_bridge, delay):
+    """SIGINT while the zones and the bound run in forked processes: 130, one line, nothing written, none left over."""
+    code, err = _interrupt_build(tmp_path, slow_bridge, delay)
+    assert code is not None, "the build ended before it could be interrupted"
+    assert code == 130 and err.strip() == "interrupted", (code, err[-1500:])
+    assert list(tmp_path.iterdir()) == []

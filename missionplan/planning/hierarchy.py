@@ -31,7 +31,7 @@ from .stages import Clock, connected_roadmap, scene_region, smoothed_legs
 from ..tsp import closed_tour, hamiltonian_path, lkh_reorder
 from .cost import simulated_zone_legs
 
-__all__ = ["ZoneResult", "plan_zone", "zone_stage", "global_stage", "visiting_order", "reorder", "ring_path", "Weights",
+__all__ = ["ZoneResult", "plan_zone", "zone_stage", "global_paths", "global_stage", "visiting_order", "reorder", "ring_path", "Weights",
            "REFINE_WINDOW", "NEAR_RADII"]
 
 #: Largest number of points LKH re-orders in one instance; longer tours are
@@ -150,12 +150,12 @@ class Weights:
         return float(W.sum())
 
 
-def global_stage(scene, zones, results, rng, clock: Clock, say):
-    """The global roadmap (eqs. 15-16), its shortest paths and the tour :class:`Weights`.
+def global_paths(scene, rng, clock: Clock, say, units=None):
+    """The global roadmap over the depot and every point (eqs. 15-16) and its shortest paths: ``(roadmap, closure)``.
 
-    Its terminals are the depot and every inspection point, so any leg
-    between zones can be asked for; each unit tour sees only the depot and
-    the units' ends (eq. 16). Returns ``(roadmap, closure, weights, units)``.
+    It needs nothing of the zones, so it may be built while they are
+    planned; only a large scene without ``refine`` searches from the
+    zones' ``units`` ends, and its closure is ``None`` until they are given.
     """
     n = len(scene.points)
     terminals = np.vstack([scene.depot[None], scene.points])
@@ -164,14 +164,35 @@ def global_stage(scene, zones, results, rng, clock: Clock, say):
     grm = connected_roadmap(scene, "global", terminals, ["start", *scene.point_names], lower, upper,
                             scene.planner.global_intermediate_points, scene.planner.global_edge_radius,
                             rng, clock, anchor=0, knob="planner.global_intermediate_points")
-    units = [zone.points[np.asarray(r.order)] for zone, r in zip(zones, results)]
     t = time.perf_counter()
     say("global shortest paths")
     if n + 1 <= REFINE_WINDOW:
         closure = shortest_path_closure(grm)
+    elif scene.planner.refine or units is not None:
+        closure = _near(scene, grm, units)
+    else:
+        closure = None
+    clock.add("paths", t)
+    return grm, closure
+
+
+def global_stage(scene, zones, results, rng, clock: Clock, say, paths=None):
+    """The global roadmap, its shortest paths and the tour :class:`Weights`.
+
+    Its terminals are the depot and every inspection point, so any leg
+    between zones can be asked for; each unit tour sees only the depot and
+    the units' ends (eq. 16). ``paths``: :func:`global_paths` already run
+    (with ``rng``). Returns ``(roadmap, closure, weights, units)``.
+    """
+    n = len(scene.points)
+    units = [zone.points[np.asarray(r.order)] for zone, r in zip(zones, results)]
+    grm, closure = paths if paths is not None else global_paths(scene, rng, clock, say, units)
+    t = time.perf_counter()
+    if closure is None:
+        closure = _near(scene, grm, units)
+    if n + 1 <= REFINE_WINDOW:
         weights = Weights(scene, D=_dense_weights(scene, zones, results, closure.length.copy()))
     else:
-        closure = _near(scene, grm, units)
         zone_of = np.full(n + 1, -1)
         local = np.zeros(n + 1, int)
         for z, zone in enumerate(zones):

@@ -24,13 +24,14 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import pickle
 import signal
 import sys
 
 from .. import _interrupt
 from ..errors import MissionPlanError
 
-__all__ = ["zone_runner", "default_workers", "PARALLEL_FROM"]
+__all__ = ["zone_runner", "default_workers", "background", "PARALLEL_FROM"]
 
 #: With the default worker count, scenes of fewer points are planned in-process:
 #: starting processes would cost more than they save.
@@ -68,6 +69,106 @@ def zone_runner(workers: int | None = 1, scheduler: str | None = None, n_points:
         return _process_map(workers, fn, scene, jobs, tick)
 
     return run
+
+
+def background(workers: int | None = 1, scheduler: str | None = None, n_points: int = 0) -> "Background":
+    """Where a plan's independent stages run beside each other: forked processes, or in turn in this one.
+
+    A small scene (below :data:`PARALLEL_FROM` points) with more than one
+    worker (``None``: the cores) and no ``scheduler`` computes its zones and
+    its lower bound in forked processes while this one builds the global
+    roadmap. The stages are pure functions of the scene and their own seeds,
+    so the plan is the same bytes either way. Large scenes use the worker
+    pool for their zones instead (:func:`zone_runner`).
+    """
+    if workers is None:
+        workers = default_workers()
+    fork = "fork" in multiprocessing.get_all_start_methods()
+    return Background(fork and scheduler is None and workers > 1 and n_points < PARALLEL_FROM)
+
+
+class Background:
+    """Jobs computed beside the caller (``forked``) or at once in the caller; used as a context manager.
+
+    ``submit(fn, *args)`` returns a job whose ``result()`` is ``fn(*args)``
+    or raises what ``fn`` raised. Leaving the block by an exception (a
+    Ctrl-C while waiting) terminates the jobs still running.
+    """
+
+    def __init__(self, forked: bool) -> None:
+        self.forked = forked
+        self.jobs: list[_Job] = []
+
+    def submit(self, fn, *args) -> "_Job":
+        job = _Job(fn, args, self.forked)
+        self.jobs.append(job)
+        return job
+
+    def __enter__(self) -> "Background":
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        for job in self.jobs:
+            job.stop()
+
+
+class _Job:
+    def __init__(self, fn, args, forked: bool) -> None:
+        self.process = self.conn = None
+        self.outcome = None
+        if not forked:
+            try:
+                self.outcome = ("ok", fn(*args))
+            except Exception as exc:  # raised by result(), where a forked job's error is raised
+                self.outcome = ("error", exc)
+            return
+        ctx = multiprocessing.get_context("fork")
+        self.conn, child = ctx.Pipe(duplex=False)
+        self.process = ctx.Process(target=_run_job, args=(child, os.getpid(), fn, args), daemon=True)
+        with _interrupt.deferred():  # a process half started cannot be stopped: no interrupt in here
+            self.process.start()
+        child.close()
+
+    def result(self):
+        if self.outcome is None:
+            try:
+                payload = self.conn.recv_bytes()
+            except EOFError:  # the process died without answering (killed, out of memory)
+                self.process.join()
+                code = self.process.exitcode
+                raise MissionPlanError(f"a planning process ended without a result (exit status {code})") from None
+            self.outcome = pickle.loads(payload)
+            self.stop()
+        kind, value = self.outcome
+        if kind == "error":
+            raise value
+        return value
+
+    def stop(self) -> None:
+        if self.process is None:
+            return
+        with _interrupt.deferred():
+            if self.process.is_alive():
+                self.process.terminate()
+            self.process.join()
+            self.conn.close()
+        self.process = None
+
+
+def _run_job(conn, parent: int, fn, args) -> None:
+    """A forked job: Ctrl-C is the parent's, death with the parent, the outcome pickled back."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent(parent)
+    try:
+        outcome = ("ok", fn(*args))
+    except Exception as exc:
+        outcome = ("error", exc)
+    try:
+        payload = pickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception as exc:  # an unpicklable error: its text at least
+        payload = pickle.dumps(("error", MissionPlanError(f"{type(exc).__name__}: {exc}")))
+    conn.send_bytes(payload)
+    conn.close()
 
 
 def _serial_map(fn, scene, jobs, tick):

@@ -31,10 +31,11 @@ from .bound import held_karp_bound
 from ..geometry.detour import clearance_detours
 from ..coverage.generate import generate_viewpoints, with_viewpoints
 from .cost import global_weights
-from .hierarchy import (NEAR_RADII, REFINE_WINDOW, global_stage, ring_path, visiting_order, zone_stage)
+from .hierarchy import (NEAR_RADII, REFINE_WINDOW, global_paths, global_stage, plan_zone, ring_path, visiting_order,
+                        zone_stage)
 from .legs import LegCache, LegPlanner, Legs, RoadmapView
 from .nearpaths import check_memory
-from .parallel import zone_runner
+from .parallel import background, zone_runner
 from .paths import polyline_length, shortest_path_closure, tighten
 from .resample import improve_ring
 from .roadmap import sample_free_points
@@ -133,8 +134,9 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     method : "hierarchical" (Algorithm 1) or "flat" (one roadmap, one TSP)
     solver : TSP solver, see :mod:`missionplan.tsp` (default LKH via elkai)
     observer : called with a short message at each stage (progress display)
-    workers : processes planning the zones (1: in-process; None: the cores,
-        in-process for small scenes); the plan is the same for any value
+    workers : processes planning the zones (1: in-process; None: the cores;
+        :func:`~missionplan.planning.parallel.background` says where each
+        stage then runs); the plan is the same bytes for any value
     scheduler : address of a Dask distributed scheduler to run the zones on
     progress : called as ``progress(phase, done, total)`` while zones are planned
 
@@ -156,19 +158,16 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
         clock.t["coverage"] = time.perf_counter() - started
     zones = partition(scene)
     seeds = np.random.SeedSequence(scene.planner.seed).spawn(len(zones) + 1)
-    t = time.perf_counter()
-    euclid, euclid_ring = euclidean_tour(scene)
-    detours = clearance_detours(scene)  # none round mesh parts: the method says "clearance detours" only with some
-    bound = held_karp_bound(np.vstack([scene.depot[None], scene.points]), euclid, np.r_[euclid_ring, 0],
-                            detours.lengths if detours.hulls else None)
-    bound_time = time.perf_counter() - t
-    if method == "hierarchical":
-        tick = (lambda done, total: progress("zones", done, total)) if progress else None
-        run = zone_runner(workers, scheduler, n_points=len(scene.points))
-        path, labels, views, legplanner = _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run, tick)
-    else:
-        rngs = [np.random.default_rng(s) for s in seeds]
-        path, labels, views, legplanner = _flat(scene, zones, rngs, clock, solver, say)
+    with background(workers, scheduler, len(scene.points)) as beside:
+        bounded = beside.submit(_bound, scene)  # beside the roadmaps on a small scene with spare cores
+        if method == "hierarchical":
+            run = zone_runner(workers, scheduler, n_points=len(scene.points))
+            path, labels, views, legplanner = _hierarchical(scene, zones, seeds, clock, solver, say, bounded, run,
+                                                            _zone_ticks(progress), beside)
+        else:
+            path, labels, views, legplanner = _flat(scene, zones, [np.random.default_rng(s) for s in seeds], clock,
+                                                    solver, say)
+        euclid, _, bound, bound_time = bounded.result()
     t = time.perf_counter()
     say("tightening the tour")
     path, labels = _tighten_tour(scene, path, labels)
@@ -185,13 +184,29 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
                 coverage=None if scene.generated is None else scene.generated.coverage)
 
 
-def _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run, tick=None):
-    """Algorithm 1 (:mod:`missionplan.planning.hierarchy`); with ``planner.refine``, beyond it."""
+def _hierarchical(scene, zones, seeds, clock, solver, say, bounded, run, tick=None, beside=None):
+    """Algorithm 1 (:mod:`missionplan.planning.hierarchy`); with ``planner.refine``, beyond it.
+
+    ``bounded`` is the job of :func:`_bound` (its Euclidean ring is a warm
+    start). With a forked ``beside`` the zones are planned in a process of
+    their own while this one builds the global roadmap.
+    """
     say(f"planning {len(zones)} zones")
-    results = zone_stage(scene, zones, seeds[:-1], clock, solver, run, tick)
-    grm, closure, weights, units = global_stage(scene, zones, results, np.random.default_rng(seeds[-1]), clock, say)
+    grng = np.random.default_rng(seeds[-1])
+    if beside is not None and beside.forked:
+        zoned = beside.submit(_zone_results, scene, zones, seeds[:-1], solver)
+        paths = global_paths(scene, grng, clock, say)
+        results = zoned.result()
+        for r in results:
+            clock.merge(r.timings)
+        if tick is not None:
+            tick(len(results), len(results))
+    else:
+        results = zone_stage(scene, zones, seeds[:-1], clock, solver, run, tick)
+        paths = None
+    grm, closure, weights, units = global_stage(scene, zones, results, grng, clock, say, paths)
     t = time.perf_counter()
-    seq = visiting_order(scene, weights, units, euclid_ring, solver, say, run)
+    seq = visiting_order(scene, weights, units, bounded.result()[1], solver, say, run)
     clock.add("tsp", t)
     n = len(scene.points)
     where = np.empty(n, int)
@@ -208,6 +223,26 @@ def _hierarchical(scene, zones, seeds, clock, solver, say, euclid_ring, run, tic
     path, labels = ring_path(legplanner, seq, clock)
     views = [r.view for r in results] + [RoadmapView("global", grm.nodes, grm.edges, grm.n_terminals)]
     return path, labels, views, legplanner
+
+
+def _zone_ticks(progress):
+    """``tick(done, total)`` reporting the zones to ``progress``, or None."""
+    return (lambda done, total: progress("zones", done, total)) if progress else None
+
+
+def _zone_results(scene, zones, seeds, solver) -> list:
+    """Every zone's step 2 in turn (the job of a process beside the global roadmap)."""
+    return [plan_zone(scene, zone, seed, solver) for zone, seed in zip(zones, seeds)]
+
+
+def _bound(scene):
+    """The obstacle-free Euclidean tour and the proven lower bound: ``(length, ring, bound, seconds)``."""
+    t = time.perf_counter()
+    euclid, euclid_ring = euclidean_tour(scene)
+    detours = clearance_detours(scene)  # none round mesh parts: the method says "clearance detours" only with some
+    bound = held_karp_bound(np.vstack([scene.depot[None], scene.points]), euclid, np.r_[euclid_ring, 0],
+                            detours.lengths if detours.hulls else None)
+    return euclid, euclid_ring, bound, time.perf_counter() - t
 
 
 #: Bytes of the flat plan's Dijkstra from every terminal, per (terminal, node): a float64 distance, an int32 predecessor.
