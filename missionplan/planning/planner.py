@@ -159,15 +159,15 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     zones = partition(scene)
     seeds = np.random.SeedSequence(scene.planner.seed).spawn(len(zones) + 1)
     with background(workers, scheduler, len(scene.points)) as beside:
-        bounded = beside.submit(_bound, scene)  # beside the roadmaps on a small scene with spare cores
+        bounds = _Bounds(beside, scene)
         if method == "hierarchical":
             run = zone_runner(workers, scheduler, n_points=len(scene.points))
-            path, labels, views, legplanner = _hierarchical(scene, zones, seeds, clock, solver, say, bounded, run,
+            path, labels, views, legplanner = _hierarchical(scene, zones, seeds, clock, solver, say, bounds, run,
                                                             _zone_ticks(progress), beside)
         else:
             path, labels, views, legplanner = _flat(scene, zones, [np.random.default_rng(s) for s in seeds], clock,
                                                     solver, say)
-        euclid, _, bound, bound_time = bounded.result()
+        euclid, bound, bound_time = bounds.result()
     t = time.perf_counter()
     say("tightening the tour")
     path, labels = _tighten_tour(scene, path, labels)
@@ -184,12 +184,12 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
                 coverage=None if scene.generated is None else scene.generated.coverage)
 
 
-def _hierarchical(scene, zones, seeds, clock, solver, say, bounded, run, tick=None, beside=None):
+def _hierarchical(scene, zones, seeds, clock, solver, say, bounds, run, tick=None, beside=None):
     """Algorithm 1 (:mod:`missionplan.planning.hierarchy`); with ``planner.refine``, beyond it.
 
-    ``bounded`` is the job of :func:`_bound` (its Euclidean ring is a warm
-    start). With a forked ``beside`` the zones are planned in a process of
-    their own while this one builds the global roadmap.
+    ``bounds``: :class:`_Bounds` (its Euclidean ring is a warm start). With
+    a forked ``beside`` the zones are planned in a process of their own
+    while this one builds the global roadmap.
     """
     say(f"planning {len(zones)} zones")
     grng = np.random.default_rng(seeds[-1])
@@ -206,7 +206,7 @@ def _hierarchical(scene, zones, seeds, clock, solver, say, bounded, run, tick=No
         paths = None
     grm, closure, weights, units = global_stage(scene, zones, results, grng, clock, say, paths)
     t = time.perf_counter()
-    seq = visiting_order(scene, weights, units, bounded.result()[1], solver, say, run)
+    seq = visiting_order(scene, weights, units, bounds.ring(), solver, say, run)
     clock.add("tsp", t)
     n = len(scene.points)
     where = np.empty(n, int)
@@ -235,14 +235,45 @@ def _zone_results(scene, zones, seeds, solver) -> list:
     return [plan_zone(scene, zone, seed, solver) for zone, seed in zip(zones, seeds)]
 
 
-def _bound(scene):
-    """The obstacle-free Euclidean tour and the proven lower bound: ``(length, ring, bound, seconds)``."""
+class _Bounds:
+    """The Euclidean tour, then the proven lower bound over it: two jobs beside the plan.
+
+    The tour starts at once (the refinement's warm start); the LP starts
+    when :meth:`ring` is first asked, so it runs beside the tour's
+    refinement, or at :meth:`result`.
+    """
+
+    def __init__(self, beside, scene) -> None:
+        self.beside, self.scene = beside, scene
+        self.tour = beside.submit(_euclid, scene)
+        self.lp = None
+
+    def ring(self) -> np.ndarray:
+        length, ring, _ = self.tour.result()
+        if self.lp is None:
+            self.lp = self.beside.submit(_lower_bound, self.scene, length, ring)
+        return ring
+
+    def result(self):
+        """``(tour length, bound, seconds of both)``."""
+        self.ring()
+        length, _, seconds = self.tour.result()
+        bound, more = self.lp.result()
+        return length, bound, seconds + more
+
+
+def _euclid(scene):
     t = time.perf_counter()
-    euclid, euclid_ring = euclidean_tour(scene)
+    length, ring = euclidean_tour(scene)
+    return length, ring, time.perf_counter() - t
+
+
+def _lower_bound(scene, euclid: float, ring: np.ndarray):
+    t = time.perf_counter()
     detours = clearance_detours(scene)  # none round mesh parts: the method says "clearance detours" only with some
-    bound = held_karp_bound(np.vstack([scene.depot[None], scene.points]), euclid, np.r_[euclid_ring, 0],
+    bound = held_karp_bound(np.vstack([scene.depot[None], scene.points]), euclid, np.r_[ring, 0],
                             detours.lengths if detours.hulls else None)
-    return euclid, euclid_ring, bound, time.perf_counter() - t
+    return bound, time.perf_counter() - t
 
 
 #: Bytes of the flat plan's Dijkstra from every terminal, per (terminal, node): a float64 distance, an int32 predecessor.
