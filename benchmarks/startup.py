@@ -1,7 +1,14 @@
 """Start-up and small-scene speed: ``missionplan --help``, ``missionplan build`` of the bridge, ``plan(bridge)``.
 
 Each command runs ``--repeat`` times in a fresh interpreter; wall and CPU
-seconds (user + system of the child) are reported as medians. The
+seconds (user + system of the child) are reported as medians. The row
+"build imports" is ``import missionplan.cli.build`` alone: what the build
+command imports before it plans. The commands run with compiled bytecode
+cached, as an installed package runs (pip compiles it; here a fresh
+``PYTHONPYCACHEPREFIX`` and one untimed run of each command first, even
+when the environment sets ``PYTHONDONTWRITEBYTECODE``); the build row is
+also timed without it ("no .pyc": every first-party module compiled on
+each run, ~0.1 s), as it runs where that variable is set. The
 in-process planning of the bridge (180 points), ``plan(scene, workers=W)``
 for each W of ``--workers`` (1: every stage in turn in this process; 2:
 the zones and the bound in forked processes beside the global roadmap),
@@ -71,21 +78,32 @@ try:
     main()
 except SystemExit:
     pass
-heavy = ("numba", "scipy", "numpy", "plotly", "matplotlib", "mavsdk", "pyvrp", "trimesh", "coacd", "dask", "pydantic")
+heavy = ("numba", "scipy", "scipy.optimize", "numpy", "plotly", "matplotlib", "mavsdk", "pyvrp", "trimesh", "coacd", "dask", "pydantic")
 print(" ".join(h for h in heavy if h in sys.modules) or "-", file=sys.stderr)
 """
 
 
-def _heavy(args, code: Path) -> str:
+def _env(code: Path, pyc: str | None) -> dict:
+    """The children's environment: ``code`` first on the path; bytecode cached under ``pyc``, or never written."""
+    env = dict(os.environ, PYTHONPATH=str(code))
+    if pyc is None:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+    else:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = pyc
+    return env
+
+
+def _heavy(args, code: Path, pyc: str | None) -> str:
     out = subprocess.run([sys.executable, "-c", _IMPORTS, *args], capture_output=True, text=True, cwd=code,
-                         env=dict(os.environ, PYTHONPATH=str(code)))
+                         env=_env(code, pyc))
     return out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "?"
 
 
-def _timed(cmd, code: Path) -> tuple[float, float]:
+def _timed(cmd, code: Path, pyc: str | None) -> tuple[float, float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True, cwd=code, env=dict(os.environ, PYTHONPATH=str(code)))
+    subprocess.run(cmd, check=True, capture_output=True, cwd=code, env=_env(code, pyc))
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -120,14 +138,19 @@ def main(argv=None) -> int:
     rows = []
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as d:
-        cases = {
-            "missionplan --help": ["--help"],
-            "missionplan build bridge": ["build", bridge, "-o", str(Path(d) / "b.plan"), "--quiet"],
-        }
-        for name, cli in cases.items():
-            runs = [_timed([sys.executable, "-m", "missionplan", *cli], code) for _ in range(args.repeat)]
+        pyc = str(Path(d) / "pyc")
+        build = ["-m", "missionplan", "build", bridge, "-o", str(Path(d) / "b.plan"), "--quiet"]
+        cases = [("missionplan --help", ["-m", "missionplan", "--help"], pyc),
+                 ("build imports", ["-c", "import missionplan.cli.build"], pyc),
+                 ("missionplan build bridge", build, pyc),
+                 ("build bridge, no .pyc", build, None)]
+        for name, cmd, cache in cases:
+            if cache is not None:
+                _timed([sys.executable, *cmd], code, cache)  # untimed: writes the bytecode
+            runs = [_timed([sys.executable, *cmd], code, cache) for _ in range(args.repeat)]
+            heavy = _heavy(cmd[2:], code, cache) if cmd[0] == "-m" else "-"
             rows.append({"case": name, "wall_s": statistics.median(r[0] for r in runs),
-                         "cpu_s": statistics.median(r[1] for r in runs), "heavy_imports": _heavy(cli, code)})
+                         "cpu_s": statistics.median(r[1] for r in runs), "heavy_imports": heavy})
     for workers in args.workers:
         rows += _in_process(code, bridge, args.repeat, args.plans, workers)
     print(f"{'case':>28}  {'wall s':>7}  {'cpu s':>7}  heavy stacks imported / tour")
