@@ -292,3 +292,53 @@ def test_ctrl_c_while_small_scene_stages_run_forked(tmp_path, slow_bridge, delay
     assert code is not None, "the build ended before it could be interrupted"
     assert code == 130 and err.strip() == "interrupted", (code, err[-1500:])
     assert list(tmp_path.iterdir()) == []
+
+
+class _HeldAtFork:
+    """A stream whose lock a thread of the parent holds at every fork while ``active``: in the child it stays held."""
+
+    encoding = "utf-8"
+
+    def __init__(self):
+        import threading
+
+        self.lock = threading.Lock()
+        self.active = True
+        self.held = False
+        os.register_at_fork(before=self._before, after_in_parent=self._after)  # cannot be undone: inactive after
+
+    def _before(self):
+        if self.active:
+            self.held = self.lock.acquire()
+
+    def _after(self):
+        if self.held:
+            self.held = False
+            self.lock.release()
+
+    def write(self, text):
+        with self.lock:
+            return len(text)
+
+    def flush(self):
+        with self.lock:
+            pass
+
+
+def _prints_a_warning():
+    print("warning: from a forked job", file=sys.stderr)
+    return 1
+
+
+@pytest.mark.timeout(60)
+def test_a_forked_job_writes_through_its_own_streams(monkeypatch):
+    """A progress display's thread may hold stderr's lock at the fork: the job must not write through that object."""
+    from missionplan.planning.parallel import Background
+
+    stream = _HeldAtFork()
+    monkeypatch.setattr(sys, "stderr", stream)
+    try:
+        with Background(True) as beside:
+            assert beside.submit(_prints_a_warning).result() == 1
+    finally:
+        stream.active = False

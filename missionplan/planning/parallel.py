@@ -159,6 +159,7 @@ def _run_job(conn, parent: int, fn, args) -> None:
     """A forked job: Ctrl-C is the parent's, death with the parent, the outcome pickled back."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _die_with_parent(parent)
+    _fresh_streams()
     try:
         outcome = ("ok", fn(*args))
     except Exception as exc:
@@ -193,10 +194,27 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+def _fresh_streams() -> None:
+    """A forked child's own Python-level stdout and stderr, on the same descriptors.
+
+    A thread of the parent (the progress display) may have held the old
+    streams' locks at the fork; a warning written through them would wait
+    for ever.
+    """
+    for name, fd in (("stdout", 1), ("stderr", 2)):
+        old = getattr(sys, name)
+        try:
+            setattr(sys, name, open(os.dup(fd), "w", encoding=getattr(old, "encoding", None) or "utf-8",
+                                    errors="backslashreplace", buffering=1))
+        except OSError:  # the descriptor is closed: keep the old object
+            pass
+
+
 def _init_worker(scene, parent: int) -> None:
     global _SCENE
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and terminates us
     _die_with_parent(parent)
+    _fresh_streams()
     _SCENE = scene
 
 
