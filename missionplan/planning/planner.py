@@ -238,15 +238,18 @@ def _zone_results(scene, zones, seeds, solver) -> list:
 class _Bounds:
     """The Euclidean tour, then the proven lower bound over it: two jobs beside the plan.
 
-    The tour starts at once (the refinement's warm start); the LP starts
-    when :meth:`ring` is first asked, so it runs beside the tour's
-    refinement, or at :meth:`result`.
+    The tour starts at once (the refinement's warm start). Forked, the LP
+    starts when :meth:`ring` is first asked, so it runs beside the tour's
+    refinement; in-process it runs at once too, before the roadmaps take
+    their memory (a large scene's peak stays the planner's own).
     """
 
     def __init__(self, beside, scene) -> None:
         self.beside, self.scene = beside, scene
         self.tour = beside.submit(_euclid, scene)
         self.lp = None
+        if not beside.forked:
+            self.ring()
 
     def ring(self) -> np.ndarray:
         length, ring, _ = self.tour.result()
