@@ -342,3 +342,20 @@ def test_a_forked_job_writes_through_its_own_streams(monkeypatch):
             assert beside.submit(_prints_a_warning).result() == 1
     finally:
         stream.active = False
+
+
+def test_a_job_runs_in_the_caller_when_no_process_can_be_forked(monkeypatch):
+    """fork() failing (EAGAIN: a process limit; ENOMEM) is not the plan's failure: the job runs here instead."""
+    import errno
+
+    from missionplan.planning.parallel import Background
+
+    def no_fork():
+        raise OSError(errno.EAGAIN, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    with Background(True) as beside:
+        job = beside.submit(divmod, 17, 5)
+        assert job.process is None and job.result() == (3, 2)
+        with pytest.raises(UnreachableError, match="p4"):
+            beside.submit(_unreachable_zone, None, 4).result()

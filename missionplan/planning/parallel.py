@@ -100,8 +100,9 @@ class Background:
         self.jobs: list[_Job] = []
 
     def submit(self, fn, *args) -> "_Job":
-        job = _Job(fn, args, self.forked)
-        self.jobs.append(job)
+        job = _Job()
+        self.jobs.append(job)  # tracked before it starts: an interrupt at its start still stops it
+        job.start(fn, args, self.forked)
         return job
 
     def __enter__(self) -> "Background":
@@ -113,21 +114,31 @@ class Background:
 
 
 class _Job:
-    def __init__(self, fn, args, forked: bool) -> None:
+    def __init__(self) -> None:
         self.process = self.conn = None
         self.outcome = None
-        if not forked:
+
+    def start(self, fn, args, forked: bool) -> None:
+        if forked:
             try:
-                self.outcome = ("ok", fn(*args))
-            except Exception as exc:  # raised by result(), where a forked job's error is raised
-                self.outcome = ("error", exc)
-            return
+                self._fork(fn, args)
+                return
+            except OSError:  # no process to be had (EAGAIN, ENOMEM): the job runs here instead
+                self.stop()
+        try:
+            self.outcome = ("ok", fn(*args))
+        except Exception as exc:  # raised by result(), where a forked job's error is raised
+            self.outcome = ("error", exc)
+
+    def _fork(self, fn, args) -> None:
         ctx = multiprocessing.get_context("fork")
         self.conn, child = ctx.Pipe(duplex=False)
         self.process = ctx.Process(target=_run_job, args=(child, os.getpid(), fn, args), daemon=True)
-        with _interrupt.deferred():  # a process half started cannot be stopped: no interrupt in here
-            self.process.start()
-        child.close()
+        try:
+            with _interrupt.deferred():  # a process half started cannot be stopped: no interrupt in here
+                self.process.start()
+        finally:
+            child.close()
 
     def result(self):
         if self.outcome is None:
@@ -148,9 +159,10 @@ class _Job:
         if self.process is None:
             return
         with _interrupt.deferred():
-            if self.process.is_alive():
-                self.process.terminate()
-            self.process.join()
+            if self.process.pid is not None:  # started
+                if self.process.is_alive():
+                    self.process.terminate()
+                self.process.join()
             self.conn.close()
         self.process = None
 
