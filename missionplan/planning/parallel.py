@@ -75,15 +75,17 @@ def background(workers: int | None = 1, scheduler: str | None = None, n_points: 
     """Where a plan's independent stages run beside each other: forked processes, or in turn in this one.
 
     A small scene (below :data:`PARALLEL_FROM` points) with more than one
-    worker (``None``: the cores) and no ``scheduler`` computes its zones and
-    its lower bound in forked processes while this one builds the global
-    roadmap. The stages are pure functions of the scene and their own seeds,
+    worker (``None``: the cores) and no ``scheduler`` computes, on Linux,
+    its zones and its lower bound in forked processes while this one builds
+    the global roadmap. The stages are pure functions of the scene and their own seeds,
     so the plan is the same bytes either way. Large scenes use the worker
     pool for their zones instead (:func:`zone_runner`).
     """
     if workers is None:
         workers = default_workers()
-    fork = "fork" in multiprocessing.get_all_start_methods()
+    # Linux only: macOS lists fork too, but its system libraries (Accelerate, which numpy's wheels use there, and
+    # the GCD it runs on) are not documented safe in a forked child; there the stages run in turn, as before.
+    fork = sys.platform.startswith("linux")
     return Background(fork and scheduler is None and workers > 1 and n_points < PARALLEL_FROM)
 
 
