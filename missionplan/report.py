@@ -79,7 +79,8 @@ class PlanReport:
             "(vehicle.model: max_speed, stops, heading turns, holds, climb, landing)",
             f"waypoints      {self.waypoints} ({self.mission_items} mission items)",
             "planning       "
-            + ", ".join(f"{k} {t[k]:.2f} s" for k in ("coverage", "graph", "paths", "tsp", "bound", "total") if k in t),
+            + ", ".join(f"{k} {t[k]:.2f} s" for k in ("coverage", "graph", "paths", "tsp", "bound", "total") if k in t)
+            + (f" ({t['processes']:.0f} processes side by side)" if t.get("processes") else ""),
         ]
         if self.sorties:
             c = self.sortie_choice or {}

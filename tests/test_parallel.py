@@ -257,6 +257,17 @@ def test_small_scenes_overlap_their_stages_in_forked_processes():
     assert not background(2, "tcp://nowhere:8786", 36).forked
 
 
+def test_the_report_says_when_phases_ran_side_by_side():
+    from missionplan.report import plan_report
+
+    scene = parse_scene(_grid(2, 1, 3, samples=80))
+    forked, serial = plan(scene, workers=2), plan(scene, workers=1)
+    assert forked.timings["processes"] == 3 and "processes" not in serial.timings
+    mission = from_plan(forked)
+    assert "(3 processes side by side)" in plan_report(forked, mission, 0, []).summary()
+    assert "side by side" not in plan_report(serial, from_plan(serial), 0, []).summary()
+
+
 def _dies(code):
     os._exit(code)
 

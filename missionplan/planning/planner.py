@@ -97,7 +97,9 @@ class Plan:
         ``paths`` (shortest paths and smoothing), ``tsp`` (LKH), ``bound``
         (the Euclidean tour, the refinement's warm start, and the Held-Karp
         bound), ``coverage`` (viewpoint generation, coverage scenes only),
-        ``total`` (all of it, wall clock).
+        ``total`` (all of it, wall clock); ``processes`` (3) when the zones
+        and the bound ran in forked processes beside the global roadmap, so
+        the phases overlap and add up to more than ``total``.
     coverage : CoverageResult or None
         With a ``coverage`` scene section: the coverage of the generated
         viewpoints (``scene`` then holds them as points ``cov-<k>``).
@@ -176,6 +178,8 @@ def plan(scene, *, method: str = "hierarchical", solver=None, observer: Observer
     climb = 2.0 * scene.takeoff_height
     timings = dict(clock.t)
     timings["bound"] = bound_time
+    if beside.forked:
+        timings["processes"] = 3.0
     timings["total"] = time.perf_counter() - started
     return Plan(scene=scene, method=method, order=order, path=path, path_point=labels, zones=zones,
                 roadmaps=tuple(views), length=polyline_length(path) + climb,
