@@ -143,3 +143,26 @@ def test_the_d7_reproducer_plans_within_2_gib_of_address_space(tmp_path):
     check = subprocess.run([sys.executable, "-m", "missionplan", "check", str(out), "--scene", str(scene)],
                            capture_output=True, text=True, timeout=600)
     assert check.returncode == 0 and "all checks pass" in check.stdout, check.stdout[-2000:]
+
+
+def test_cross3_is_numpy_cross_bit_for_bit():
+    from missionplan.geometry.kernels import cross3
+
+    rng = np.random.default_rng(5)
+    for sa, sb in [((7, 3), (7, 3)), ((4, 1, 3), (1, 6, 3)), ((3,), (5, 3)), ((2, 5, 3), (3,))]:
+        a = rng.normal(size=sa) * 10.0 ** rng.integers(-8, 8, sa)
+        b = rng.normal(size=sb) * 10.0 ** rng.integers(-8, 8, sb)
+        want, got = np.cross(a, b), cross3(a, b)
+        assert got.shape == want.shape and got.dtype == want.dtype
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))  # the same bits, signed zeros included
+
+
+def test_norm3_is_numpy_norm_bit_for_bit():
+    from missionplan.geometry.kernels import norm3
+
+    rng = np.random.default_rng(6)
+    for shape in [(9, 3), (4, 5, 3), (3,)]:
+        x = rng.normal(size=shape) * 10.0 ** rng.integers(-150, 150, shape)
+        for keep in (False, True):
+            want, got = np.linalg.norm(x, axis=-1, keepdims=keep), norm3(x, keepdims=keep)
+            assert got.shape == want.shape and np.array_equal(got.view(np.int64), want.view(np.int64))

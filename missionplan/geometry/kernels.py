@@ -11,11 +11,30 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["point_segment", "segment_segment_distance", "clip_hits", "point_triangle_distance",
+__all__ = ["cross3", "norm3", "point_segment", "segment_segment_distance", "clip_hits", "point_triangle_distance",
            "segment_triangle_distance", "TOL", "PAIR_BUDGET", "step_for", "in_blocks"]
 
 #: Degeneracy tolerance of the kernels (squared lengths, determinants).
 TOL = 1e-9
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of 3-vectors (broadcast over leading axes), bit for bit, without its axis handling.
+
+    The same products and differences in the same order as numpy's own
+    (``a1 b2 - a2 b1``, ...); ``np.cross`` spends most of its time on small
+    arrays moving and checking axes (measured: 3,361 calls, 0.3 s of one
+    mesh-scene plan).
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack(np.broadcast_arrays(a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+
+
+def norm3(x: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """``np.linalg.norm(x, axis=-1)`` of real vectors, bit for bit (its own ``sqrt(add.reduce(x * x))``), without
+    its dispatch."""
+    return np.sqrt(np.add.reduce(x * x, axis=-1, keepdims=keepdims))
 
 
 def point_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray):
@@ -25,7 +44,7 @@ def point_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray):
     t = np.einsum("...i,...i->...", points - a, ab) / np.where(denom > 0, denom, 1.0)
     t = np.clip(t, 0.0, 1.0)
     c = a + t[..., None] * ab
-    return c, np.linalg.norm(points - c, axis=-1)
+    return c, norm3(points - c)
 
 
 def segment_segment_distance(p1, q1, p2, q2) -> np.ndarray:
@@ -60,7 +79,7 @@ def segment_segment_distance(p1, q1, p2, q2) -> np.ndarray:
     s = np.where(pa, s, 0.0)
     c1 = p1 + s[..., None] * d1
     c2 = p2 + t[..., None] * d2
-    return np.linalg.norm(c1 - c2, axis=-1)
+    return norm3(c1 - c2)
 
 
 def clip_hits(P: np.ndarray, Q: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -81,14 +100,14 @@ def clip_hits(P: np.ndarray, Q: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.
 def point_triangle_distance(x: np.ndarray, tri: np.ndarray) -> np.ndarray:
     """Exact distance of points ``x`` (..., 3) to triangles ``tri`` (..., 3, 3), broadcast."""
     a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
-    n = np.cross(b - a, c - a)
-    nn = np.linalg.norm(n, axis=-1, keepdims=True)
+    n = cross3(b - a, c - a)
+    nn = norm3(n, keepdims=True)
     unit = n / np.where(nn > 0, nn, 1.0)
     h = np.einsum("...i,...i->...", x - a, unit)
     proj = x - h[..., None] * unit
     inside = nn[..., 0] > 0
     for p, q in ((a, b), (b, c), (c, a)):
-        inside = inside & (np.einsum("...i,...i->...", np.cross(q - p, proj - p), unit) >= 0)
+        inside = inside & (np.einsum("...i,...i->...", cross3(q - p, proj - p), unit) >= 0)
     edge = np.minimum.reduce([point_segment(x, p, q)[1] for p, q in ((a, b), (b, c), (c, a))])
     return np.where(inside, np.minimum(np.abs(h), edge), edge)
 
@@ -98,13 +117,13 @@ def _crosses(p: np.ndarray, q: np.ndarray, tri: np.ndarray) -> np.ndarray:
     a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
     d = q - p
     e1, e2 = b - a, c - a
-    h = np.cross(d, e2)
+    h = cross3(d, e2)
     det = np.einsum("...i,...i->...", e1, h)
     ok = np.abs(det) > 1e-15
     inv = 1.0 / np.where(ok, det, 1.0)
     s = p - a
     u = inv * np.einsum("...i,...i->...", s, h)
-    qv = np.cross(s, e1)
+    qv = cross3(s, e1)
     v = inv * np.einsum("...i,...i->...", d, qv)
     t = inv * np.einsum("...i,...i->...", e2, qv)
     return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)

@@ -26,7 +26,7 @@ import weakref
 
 import numpy as np
 
-from .kernels import point_triangle_distance, segment_triangle_distance
+from .kernels import cross3, point_triangle_distance, segment_triangle_distance
 from .fclshapes import fcl_segment
 
 __all__ = ["TriangleIndex", "triangle_index", "point_triangle_distance", "segment_triangle_distance"]
@@ -119,7 +119,7 @@ class TriangleIndex:
             r = self.tri[None] - x[i : i + step, None, None, :]  # (p, t, 3, 3)
             ln = np.linalg.norm(r, axis=-1)
             a, b, c = r[..., 0, :], r[..., 1, :], r[..., 2, :]
-            det = np.einsum("...i,...i->...", a, np.cross(b, c))
+            det = np.einsum("...i,...i->...", a, cross3(b, c))
             dots = (ln[..., 0] * ln[..., 1] * ln[..., 2] + np.einsum("...i,...i->...", a, b) * ln[..., 2]
                     + np.einsum("...i,...i->...", b, c) * ln[..., 0] + np.einsum("...i,...i->...", c, a) * ln[..., 1])
             out[i : i + step] = np.arctan2(det, dots).sum(axis=1) / (2 * np.pi)

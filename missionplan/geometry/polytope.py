@@ -37,7 +37,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError, cKDTree
 
 from ..lp import OPTIMAL, UNBOUNDED, solve_dense
-from .kernels import PAIR_BUDGET, clip_hits, in_blocks, point_segment, segment_segment_distance, step_for
+from .kernels import PAIR_BUDGET, clip_hits, cross3, in_blocks, norm3, point_segment, segment_segment_distance, step_for
 from .nearsurface import near_point_distance, near_segment_distance
 
 __all__ = [
@@ -197,7 +197,7 @@ def closest_points(points, poly: Polytope) -> tuple[np.ndarray, np.ndarray]:
     x = np.atleast_2d(np.asarray(points, float))
     if poly.is_box:
         c = np.clip(x, poly.lower, poly.upper)
-        return c, np.linalg.norm(x - c, axis=1)
+        return c, norm3(x - c)
     return in_blocks(lambda q: _closest_block(q, poly), len(poly.edges) + len(poly.triangles), x)
 
 
@@ -211,13 +211,13 @@ def _closest_block(x: np.ndarray, poly: Polytope) -> tuple[np.ndarray, np.ndarra
     best_c = c[np.arange(len(x)), k]
     # Faces: project onto each triangle's plane, keep projections inside it.
     t0, t1, t2 = V[poly.triangles[:, 0]], V[poly.triangles[:, 1]], V[poly.triangles[:, 2]]
-    n = np.cross(t1 - t0, t2 - t0)
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    n = cross3(t1 - t0, t2 - t0)
+    n /= norm3(n, keepdims=True)
     h = np.einsum("nti,ti->nt", x[:, None, :] - t0[None], n)  # signed plane distance
     proj = x[:, None, :] - h[..., None] * n[None]
     inside = np.ones(h.shape, bool)
     for a, bb in ((t0, t1), (t1, t2), (t2, t0)):
-        inside &= np.einsum("nti,ti->nt", np.cross(bb - a, proj - a[None]), n) >= -1e-12
+        inside &= np.einsum("nti,ti->nt", cross3(bb - a, proj - a[None]), n) >= -1e-12
     fd = np.where(inside, np.abs(h), np.inf)
     kf = fd.argmin(axis=1)
     fdk = fd[np.arange(len(x)), kf]
