@@ -67,6 +67,21 @@ def test_large_scene_mode_is_complete_and_clear(monkeypatch):
     assert p.length >= p.lower_bound - 1e-6
 
 
+@pytest.mark.parametrize("refine", [True, False])
+def test_sparse_mode_gives_the_same_bytes_forked(monkeypatch, tmp_path, refine):
+    """Sparse searches with the stages forked: without refine the global searches wait for the zones' units."""
+    import missionplan.planning.hierarchy as hierarchy
+
+    monkeypatch.setattr(hierarchy, "REFINE_WINDOW", 12)
+    raw = _grid()
+    raw["planner"]["refine"] = refine
+    scene = parse_scene(raw)
+    one = _plan_bytes(plan(scene, workers=1), tmp_path / "one.plan")
+    p = plan(scene, workers=2)
+    assert p.timings.get("processes") == 3 and isinstance(p.legs.closure, nearpaths.NearClosure)
+    assert _plan_bytes(p, tmp_path / "two.plan") == one
+
+
 def test_stand_in_lengths_never_exceed_the_roadmap(monkeypatch):
     """Beyond the limit a pair's stand-in is at most its true roadmap length (an independent full Dijkstra)."""
     from scipy.sparse.csgraph import dijkstra

@@ -31,8 +31,8 @@ from .stages import Clock, connected_roadmap, scene_region, smoothed_legs
 from ..tsp import closed_tour, hamiltonian_path, lkh_reorder
 from .cost import simulated_zone_legs
 
-__all__ = ["ZoneResult", "plan_zone", "zone_stage", "global_paths", "global_stage", "visiting_order", "reorder", "ring_path", "Weights",
-           "REFINE_WINDOW", "NEAR_RADII"]
+__all__ = ["ZoneResult", "plan_zone", "zone_stage", "global_paths", "global_stage", "visiting_order", "reorder",
+           "ring_path", "Weights", "REFINE_WINDOW", "NEAR_RADII"]
 
 #: Largest number of points LKH re-orders in one instance; longer tours are
 #: re-ordered in overlapping windows of this size.
