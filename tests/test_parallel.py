@@ -385,3 +385,24 @@ def test_a_job_runs_in_the_caller_when_no_process_can_be_forked(monkeypatch):
         assert job.process is None and job.result() == (3, 2)
         with pytest.raises(UnreachableError, match="p4"):
             beside.submit(_unreachable_zone, None, 4).result()
+
+
+class _NotRebuildable(Exception):
+    """A third-party error that pickles but whose __init__ needs two arguments: unpickling it fails."""
+
+    def __init__(self, a, b):
+        super().__init__(f"{a}/{b}")
+
+
+def _raises_not_rebuildable():
+    raise _NotRebuildable("left", "right")
+
+
+@pytest.mark.timeout(60)
+def test_a_forked_error_that_cannot_be_rebuilt_arrives_as_its_text():
+    from missionplan.errors import MissionPlanError
+    from missionplan.planning.parallel import Background
+
+    with Background(True) as beside:
+        with pytest.raises(MissionPlanError, match="_NotRebuildable: left/right"):
+            beside.submit(_raises_not_rebuildable).result()

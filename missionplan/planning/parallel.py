@@ -77,9 +77,9 @@ def background(workers: int | None = 1, scheduler: str | None = None, n_points: 
     A small scene (below :data:`PARALLEL_FROM` points) with more than one
     worker (``None``: the cores) and no ``scheduler`` computes, on Linux,
     its zones and its lower bound in forked processes while this one builds
-    the global roadmap. The stages are pure functions of the scene and their own seeds,
-    so the plan is the same bytes either way. Large scenes use the worker
-    pool for their zones instead (:func:`zone_runner`).
+    the global roadmap. The stages are pure functions of the scene and
+    their own seeds, so the plan is the same bytes either way. Large scenes
+    use the worker pool for their zones instead (:func:`zone_runner`).
     """
     if workers is None:
         workers = default_workers()
@@ -180,8 +180,12 @@ def _run_job(conn, parent: int, fn, args) -> None:
         outcome = ("error", exc)
     try:
         payload = pickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL)
-    except Exception as exc:  # an unpicklable error: its text at least
-        payload = pickle.dumps(("error", MissionPlanError(f"{type(exc).__name__}: {exc}")))
+        if outcome[0] == "error":
+            pickle.loads(payload)  # an error that pickles but cannot be rebuilt (its __init__ wants more) fails here
+    except Exception:  # then the caller gets its text at least
+        error = outcome[1] if outcome[0] == "error" else None
+        text = f"{type(error).__name__}: {error}" if error is not None else "a planning result could not be pickled"
+        payload = pickle.dumps(("error", MissionPlanError(text)))
     conn.send_bytes(payload)
     conn.close()
 
