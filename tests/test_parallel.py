@@ -406,3 +406,17 @@ def test_a_forked_error_that_cannot_be_rebuilt_arrives_as_its_text():
     with Background(True) as beside:
         with pytest.raises(MissionPlanError, match="_NotRebuildable: left/right"):
             beside.submit(_raises_not_rebuildable).result()
+
+
+def _not_rebuildable_zone(scene, k):
+    raise _NotRebuildable("zone", k)
+
+
+@pytest.mark.timeout(60)
+def test_a_pool_worker_error_that_cannot_be_rebuilt_arrives_as_its_text():
+    """In the zone pool such an error killed the result thread and the map waited for ever."""
+    from missionplan.errors import MissionPlanError
+    from missionplan.planning.parallel import zone_runner
+
+    with pytest.raises(MissionPlanError, match="_NotRebuildable: zone/"):
+        zone_runner(2)(_not_rebuildable_zone, None, [(1,), (2,)])

@@ -177,15 +177,11 @@ def _run_job(conn, parent: int, fn, args) -> None:
     try:
         outcome = ("ok", fn(*args))
     except Exception as exc:
-        outcome = ("error", exc)
+        outcome = ("error", _portable(exc))
     try:
         payload = pickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL)
-        if outcome[0] == "error":
-            pickle.loads(payload)  # an error that pickles but cannot be rebuilt (its __init__ wants more) fails here
-    except Exception:  # then the caller gets its text at least
-        error = outcome[1] if outcome[0] == "error" else None
-        text = f"{type(error).__name__}: {error}" if error is not None else "a planning result could not be pickled"
-        payload = pickle.dumps(("error", MissionPlanError(text)))
+    except Exception as exc:  # a result that cannot be pickled: the caller gets why
+        payload = pickle.dumps(("error", MissionPlanError(f"a planning result could not be pickled ({exc})")))
     conn.send_bytes(payload)
     conn.close()
 
@@ -238,7 +234,24 @@ def _init_worker(scene, parent: int) -> None:
 
 def _call(job):
     k, fn, args = job
-    return k, fn(_SCENE, *args)
+    try:
+        return k, fn(_SCENE, *args)
+    except Exception as exc:
+        raise _portable(exc) from None
+
+
+def _portable(error: Exception) -> Exception:
+    """``error`` if it survives pickling both ways, else a :class:`MissionPlanError` with its text.
+
+    An error that pickles but cannot be rebuilt (its ``__init__`` wants
+    more than its message) would fail in the parent: in a pool's result
+    thread that failure leaves the map waiting for ever.
+    """
+    try:
+        pickle.loads(pickle.dumps(error, protocol=pickle.HIGHEST_PROTOCOL))
+        return error
+    except Exception:
+        return MissionPlanError(f"{type(error).__name__}: {error}")
 
 
 def _process_map(workers, fn, scene, jobs, tick):
