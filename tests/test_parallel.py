@@ -388,7 +388,14 @@ def test_a_job_runs_in_the_caller_when_no_process_can_be_forked(monkeypatch):
 
 
 class _NotRebuildable(Exception):
-    """A third-party error that pickles but whose __init__ needs two arguments: unpickling it fails."""
+    """A third-party error that pickles but cannot be rebuilt: its __new__ and __init__ need two arguments.
+
+    ``__new__`` too: once distributed is imported, tblib's exception pickling rebuilds errors without
+    calling ``__init__`` (an error with only a two-argument ``__init__`` then comes back).
+    """
+
+    def __new__(cls, a, b):
+        return super().__new__(cls, f"{a}/{b}")
 
     def __init__(self, a, b):
         super().__init__(f"{a}/{b}")

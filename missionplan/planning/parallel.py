@@ -237,7 +237,11 @@ def _call(job):
     try:
         return k, fn(_SCENE, *args)
     except Exception as exc:
-        raise _portable(exc) from None
+        error = _portable(exc)
+    # Raised outside the handler, so the original is not its __context__: with tblib's exception pickling
+    # installed (distributed installs it) the context is pickled too, and an error that cannot be rebuilt
+    # there would stop the pool as before.
+    raise error
 
 
 def _portable(error: Exception) -> Exception:
