@@ -28,11 +28,11 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack(np.broadcast_arrays(a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)  # each: one a and one b part
 
 
 def norm3(x: np.ndarray, keepdims: bool = False) -> np.ndarray:
-    """``np.linalg.norm(x, axis=-1)`` of real vectors, bit for bit (its own ``sqrt(add.reduce(x * x))``), without
+    """``np.linalg.norm(x, axis=-1)`` of real vectors, bit for bit: its own ``sqrt(add.reduce(x * x))``, without
     its dispatch."""
     return np.sqrt(np.add.reduce(x * x, axis=-1, keepdims=keepdims))
 
